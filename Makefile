@@ -1,0 +1,36 @@
+# Umbra's two entry points: `make demo` and `make test`. Each does the whole set-up on a fresh
+# Debian 12 machine: install dependencies (as root, skipped when present), configure, build.
+BUILD ?= build
+JOBS ?= 2
+CMAKE_FLAGS ?=
+
+.PHONY: all deps configure build demo test bench clean
+
+all: build
+
+deps:
+	@bash deploy/install-deps.sh
+
+$(BUILD)/build.ninja: CMakeLists.txt | deps
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+
+configure: deps $(BUILD)/build.ninja
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	@mkdir -p out
+	$(BUILD)/cli/umbra render scenes/cornell-smoke/scene.json -o out/cornell-smoke.exr
+	@echo
+	@echo "EXR:         $(CURDIR)/out/cornell-smoke.exr"
+	@echo "PNG preview: $(CURDIR)/out/cornell-smoke.png"
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	$(BUILD)/bench/umbra_bench
+
+clean:
+	rm -rf $(BUILD) out

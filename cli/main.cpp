@@ -1,0 +1,18 @@
+// umbra: the command-line client. Subcommands live in their own files.
+#include <CLI/CLI.hpp>
+
+#include "cli/render_command.h"
+
+int main(int argc, char** argv) {
+    CLI::App app{"umbra: renders images and their shadow layers into multi-part OpenEXR"};
+    app.require_subcommand(1);
+    umbra::cli::add_render_command(app);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::RuntimeError& e) {
+        return e.get_exit_code();
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    }
+    return 0;
+}

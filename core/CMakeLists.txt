@@ -1,0 +1,30 @@
+# umbra_core: the renderer library. No networking, no database.
+add_library(umbra_core STATIC
+  math/transform.cpp
+  sampling/sampler.cpp
+  sampling/distribution.cpp
+  geometry/mesh.cpp
+  geometry/ply_reader.cpp
+  geometry/accel.cpp
+  materials/bsdf.cpp
+  lights/light.cpp
+  camera/camera.cpp
+  media/homogeneous_medium.cpp
+  media/vdb_medium.cpp
+  media/tracking.cpp
+  scene/json_node.cpp
+  scene/scene.cpp
+  scene/scene_loader.cpp
+  film/filter.cpp
+  film/frame_buffer.cpp
+  integrator/path_tracer.cpp
+  render/render_tile.cpp
+  render/render_frame.cpp
+  io/exr_io.cpp
+  io/png_io.cpp
+)
+target_include_directories(umbra_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_features(umbra_core PUBLIC cxx_std_20)
+target_link_libraries(umbra_core
+  PUBLIC nlohmann_json::nlohmann_json TBB::tbb
+  PRIVATE embree OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG tinyobjloader::tinyobjloader)

@@ -1,0 +1,28 @@
+#pragma once
+// Pixel reconstruction filters, used by filter importance sampling: a camera sample's offset from
+// the pixel centre is drawn from the filter itself, and the sample then lands in that one pixel
+// with weight 1. Tiles therefore never need to overlap, and a pixel's value depends on its own
+// samples only, which is what lets any tiling reproduce a full-frame render bit for bit.
+#include <vector>
+
+#include "core/math/vec3.h"
+#include "core/scene/scene.h"
+
+namespace umbra {
+
+class FilterSampler {
+public:
+    FilterSampler(FilterType type, float radius);
+    // Offset from the pixel centre, in pixels.
+    Vec2 sample(Vec2 u) const;
+
+private:
+    float sample_1d(float u) const;
+    float radius_;
+    bool box_;
+    std::vector<float> cdf_; // tabulated CDF of the separable 1D filter over [-radius, radius]
+};
+
+float filter_eval_1d(FilterType type, float x, float radius);
+
+} // namespace umbra

@@ -1,0 +1,49 @@
+#pragma once
+// The unit of work everywhere, local or on the farm: a rectangle of pixels of one frame and a
+// range of sample indices. A tile result holds per-pixel sums, so results for the same pixels
+// and disjoint sample ranges merge by addition.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace umbra {
+
+struct TileTask {
+    int frame = 0;
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0; // pixels [x0,x1) x [y0,y1)
+    int sample_begin = 0, sample_end = 0;
+    int width() const { return x1 - x0; }
+    int height() const { return y1 - y0; }
+};
+
+struct RenderStats {
+    uint64_t samples = 0;     // camera samples
+    uint64_t rays = 0;        // closest-hit queries
+    uint64_t shadow_rays = 0; // any-hit queries
+    uint64_t density_lookups = 0;
+    uint64_t invalid_samples = 0; // NaN/inf radiance, dropped and counted
+    uint64_t zero_radiance_paths = 0;
+    double seconds = 0;
+    void add(const RenderStats& o) {
+        samples += o.samples, rays += o.rays, shadow_rays += o.shadow_rays;
+        density_lookups += o.density_lookups, invalid_samples += o.invalid_samples;
+        zero_radiance_paths += o.zero_radiance_paths;
+        seconds += o.seconds;
+    }
+};
+
+// Channel layout of sums: the main image's R, G, B, A.
+constexpr int kMainChannels = 4;
+
+struct TileResult {
+    TileTask task;
+    int channels = kMainChannels;
+    std::vector<double> sums; // ((y - y0) * width + (x - x0)) * channels + c
+    RenderStats stats;
+};
+
+// Splits a frame's crop window into tiles (row-major), each covering all samples.
+std::vector<TileTask> make_tile_tasks(int frame, int x0, int y0, int x1, int y1, int tile_size,
+                                      int spp);
+
+} // namespace umbra

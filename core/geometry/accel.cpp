@@ -1,0 +1,138 @@
+#include "core/geometry/accel.h"
+
+#include <embree3/rtcore.h>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace umbra {
+namespace {
+
+void embree_error(void*, RTCError code, const char* message) {
+    // Embree reports misuse asynchronously; surfacing it loudly beats a silent black render.
+    fprintf(stderr, "umbra: Embree error %d: %s\n", static_cast<int>(code), message ? message : "");
+}
+
+RTCDevice shared_device() {
+    static std::once_flag once;
+    static RTCDevice device = nullptr;
+    std::call_once(once, [] {
+        device = rtcNewDevice("verbose=0");
+        if (!device) throw std::runtime_error("cannot create Embree device");
+        rtcSetDeviceErrorFunction(device, embree_error, nullptr);
+    });
+    return device;
+}
+
+} // namespace
+
+struct Accel::Impl {
+    RTCScene scene = nullptr;
+    // Per Embree geometry id. Normals are computed here from our own data rather than taken from
+    // Embree's Ng, so that their orientation (counter-clockwise = front) is ours to define.
+    struct Geom {
+        int object = -1;
+        const TriangleMesh* mesh = nullptr;
+        Sphere sphere;
+    };
+    std::vector<Geom> geoms;
+    void record(unsigned id, const Geom& g) {
+        if (geoms.size() <= id) geoms.resize(id + 1);
+        geoms[id] = g;
+    }
+};
+
+Accel::Accel() : impl_(std::make_unique<Impl>()) {
+    impl_->scene = rtcNewScene(shared_device());
+    rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+}
+
+Accel::~Accel() {
+    if (impl_->scene) rtcReleaseScene(impl_->scene);
+}
+
+void Accel::add_mesh(const TriangleMesh& mesh, int object) {
+    RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    // Embree may read 16 bytes past the last vertex with SSE loads; Vec3 arrays from std::vector
+    // are followed by allocator slack in practice, but copy into padded buffers to be safe.
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        vb[3 * i] = mesh.positions[i].x;
+        vb[3 * i + 1] = mesh.positions[i].y;
+        vb[3 * i + 2] = mesh.positions[i].z;
+    }
+    unsigned* ib = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                mesh.triangle_count()));
+    for (size_t i = 0; i < mesh.indices.size(); ++i) ib[i] = mesh.indices[i];
+    rtcCommitGeometry(g);
+    const unsigned id = rtcAttachGeometry(impl_->scene, g);
+    rtcReleaseGeometry(g);
+    impl_->record(id, {object, &mesh, {}});
+}
+
+void Accel::add_sphere(const Sphere& sphere, int object) {
+    RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), 1));
+    vb[0] = sphere.center.x, vb[1] = sphere.center.y, vb[2] = sphere.center.z;
+    vb[3] = sphere.radius;
+    rtcCommitGeometry(g);
+    const unsigned id = rtcAttachGeometry(impl_->scene, g);
+    rtcReleaseGeometry(g);
+    impl_->record(id, {object, nullptr, sphere});
+}
+
+void Accel::commit() {
+    rtcCommitScene(impl_->scene);
+}
+
+static void fill_ray(RTCRay& r, const Ray& ray, float tmin, float tmax) {
+    r.org_x = ray.o.x, r.org_y = ray.o.y, r.org_z = ray.o.z;
+    r.dir_x = ray.d.x, r.dir_y = ray.d.y, r.dir_z = ray.d.z;
+    r.tnear = tmin;
+    r.tfar = tmax;
+    r.time = 0;
+    r.mask = 0xffffffffu;
+    r.id = 0;
+    r.flags = 0;
+}
+
+bool Accel::intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh;
+    fill_ray(rh.ray, ray, tmin, tmax);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(impl_->scene, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    hit->t = rh.ray.tfar;
+    const Impl::Geom& g = impl_->geoms[rh.hit.geomID];
+    hit->object = g.object;
+    hit->primitive = rh.hit.primID;
+    if (g.mesh) {
+        const uint32_t* idx = &g.mesh->indices[3 * rh.hit.primID];
+        const Vec3& p0 = g.mesh->positions[idx[0]];
+        hit->ng = normalize(cross(g.mesh->positions[idx[1]] - p0, g.mesh->positions[idx[2]] - p0));
+    } else {
+        hit->ng = normalize(ray.at(hit->t) - g.sphere.center);
+    }
+    hit->u = rh.hit.u;
+    hit->v = rh.hit.v;
+    return true;
+}
+
+bool Accel::occluded(const Ray& ray, float tmin, float tmax) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay r;
+    fill_ray(r, ray, tmin, tmax);
+    rtcOccluded1(impl_->scene, &ctx, &r);
+    return r.tfar < 0; // Embree sets tfar to -inf on a hit
+}
+
+} // namespace umbra

@@ -1,0 +1,111 @@
+#include "core/io/exr_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputPart.h>
+#include <ImfMultiPartInputFile.h>
+#include <ImfMultiPartOutputFile.h>
+#include <ImfOutputPart.h>
+#include <ImfPartType.h>
+#include <ImfStringAttribute.h>
+#include <fcntl.h>
+#include <filesystem>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace umbra {
+namespace fs = std::filesystem;
+
+static void fsync_path(const std::string& p, bool directory) {
+    const int fd = ::open(p.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+    if (fd < 0) return;
+    const int rc = ::fsync(fd);
+    ::close(fd);
+    if (rc != 0 && !directory) throw std::runtime_error(p + ": fsync failed");
+}
+
+void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
+               ExrCompression compression) {
+    if (parts.empty()) throw std::runtime_error(path + ": no image parts to write");
+    const int w = parts[0].image->width, h = parts[0].image->height;
+    std::vector<Imf::Header> headers;
+    for (const ExrPart& part : parts) {
+        if (part.image->width != w || part.image->height != h)
+            throw std::runtime_error(path + ": part '" + part.name + "' has a different size");
+        Imf::Header hd(w, h);
+        hd.setName(part.name);
+        hd.setType(Imf::SCANLINEIMAGE);
+        hd.compression() = compression == ExrCompression::Zip   ? Imf::ZIP_COMPRESSION
+                           : compression == ExrCompression::Piz ? Imf::PIZ_COMPRESSION
+                                                                : Imf::NO_COMPRESSION;
+        for (const ExrChannel& c : part.channels)
+            hd.channels().insert(c.name, Imf::Channel(Imf::FLOAT));
+        for (const auto& [k, v] : part.attributes) hd.insert(k, Imf::StringAttribute(v));
+        headers.push_back(hd);
+    }
+    const fs::path dest(path);
+    const fs::path dir = dest.has_parent_path() ? dest.parent_path() : fs::path(".");
+    const std::string tmp =
+        (dir / ("." + dest.filename().string() + ".tmp-" + std::to_string(::getpid()))).string();
+    try {
+        {
+            Imf::MultiPartOutputFile file(tmp.c_str(), headers.data(), int(headers.size()));
+            for (size_t i = 0; i < parts.size(); ++i) {
+                const Image& img = *parts[i].image;
+                const size_t xs = sizeof(float) * img.channels(), ys = xs * img.width;
+                Imf::FrameBuffer fb;
+                for (const ExrChannel& c : parts[i].channels)
+                    fb.insert(c.name,
+                              Imf::Slice(Imf::FLOAT, (char*)(img.data.data() + c.source), xs, ys));
+                Imf::OutputPart out(file, int(i));
+                out.setFrameBuffer(fb);
+                out.writePixels(h);
+            }
+        }
+        fsync_path(tmp, false);
+        fs::rename(tmp, dest);
+        fsync_path(dir.string(), true);
+    } catch (const std::exception& e) {
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        throw std::runtime_error(path + ": cannot write EXR: " + e.what());
+    }
+}
+
+std::vector<ExrPartData> read_exr(const std::string& path) {
+    std::vector<ExrPartData> out;
+    try {
+        Imf::MultiPartInputFile file(path.c_str());
+        for (int i = 0; i < file.parts(); ++i) {
+            const Imf::Header& hd = file.header(i);
+            ExrPartData pd;
+            pd.name = hd.hasName() ? hd.name() : "part" + std::to_string(i);
+            for (auto it = hd.begin(); it != hd.end(); ++it)
+                if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
+                    pd.attributes[it.name()] = s->value();
+            const Imath::Box2i dw = hd.dataWindow();
+            const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+            pd.image.width = w, pd.image.height = h;
+            for (auto c = hd.channels().begin(); c != hd.channels().end(); ++c)
+                pd.image.channel_names.push_back(c.name());
+            const int nc = pd.image.channels();
+            pd.image.data.assign(size_t(w) * h * nc, 0.0f);
+            Imf::FrameBuffer fb;
+            const size_t xs = sizeof(float) * nc, ys = xs * w;
+            for (int c = 0; c < nc; ++c) {
+                char* base = (char*)(pd.image.data.data() + c) - dw.min.x * xs - dw.min.y * ys;
+                fb.insert(pd.image.channel_names[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
+            }
+            Imf::InputPart in(file, i);
+            in.setFrameBuffer(fb);
+            in.readPixels(dw.min.y, dw.max.y);
+            out.push_back(std::move(pd));
+        }
+    } catch (const std::exception& e) {
+        throw std::runtime_error(path + ": cannot read EXR: " + e.what());
+    }
+    return out;
+}
+
+} // namespace umbra

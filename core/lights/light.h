@@ -1,0 +1,70 @@
+#pragma once
+// Light sources. Like materials, a closed set in a tagged struct.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/geometry/mesh.h"
+#include "core/sampling/distribution.h"
+
+namespace umbra {
+
+enum class LightType { Point, Spot, Directional, Area, ConstantEnvironment, ImageEnvironment };
+
+struct EnvironmentImage {
+    int width = 0, height = 0;
+    std::vector<Rgb> pixels; // row-major, row 0 at the top (+Y, the zenith)
+    Distribution2D distribution;
+};
+
+struct Light {
+    LightType type = LightType::Point;
+    std::string name;
+    Rgb intensity{1.0f};      // point/spot: radiant intensity (W/sr); directional: irradiance
+    Rgb radiance{1.0f};       // constant environment; scale of an image environment
+    Vec3 position;            // point, spot
+    Vec3 direction{0, -1, 0}; // spot axis, directional propagation direction (unit)
+    float cos_inner = 1, cos_outer = 0; // spot: full intensity inside, zero outside
+    // Area lights: an emissive object's mesh, sampled uniformly by area.
+    int object = -1;
+    const TriangleMesh* mesh = nullptr;
+    Distribution1D triangles;
+    float area = 0;
+    Rgb emission{0.0f};
+    bool two_sided = false;
+    // Image environment, with its orientation (world -> map).
+    std::shared_ptr<const EnvironmentImage> image;
+    Transform world_to_env;
+
+    bool is_delta() const {
+        return type == LightType::Point || type == LightType::Spot ||
+               type == LightType::Directional;
+    }
+    bool is_environment() const {
+        return type == LightType::ConstantEnvironment || type == LightType::ImageEnvironment;
+    }
+};
+
+struct LightSample {
+    Rgb li;         // incident radiance (or intensity/dist^2 for delta lights)
+    Vec3 wi;        // unit direction from the shading point to the light
+    float dist = 0; // distance to the sampled point (infinity for distant lights)
+    float pdf = 0;  // solid-angle density (1 for delta lights)
+};
+
+// Samples incident light at p. Returns false when the sample carries nothing.
+bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out);
+// Solid-angle density with which sample_light picks the point `hit` with normal `n` on an area
+// light, seen from p.
+float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n);
+// Emitted radiance of an area light toward w (unit, pointing away from the light's surface).
+Rgb area_light_emission(const Light& light, const Vec3& n, const Vec3& w);
+// Environment radiance arriving along -dir, i.e. seen when looking in direction dir.
+Rgb environment_radiance(const Light& light, const Vec3& dir);
+float environment_pdf(const Light& light, const Vec3& dir);
+// Builds the sampling table of an area light from its mesh.
+void prepare_area_light(Light& light);
+// Loads a lat-long environment image (any RGB(A) OpenEXR). Throws naming the file.
+std::shared_ptr<EnvironmentImage> load_environment_exr(const std::string& path);
+
+} // namespace umbra

@@ -1,0 +1,86 @@
+#include "core/media/homogeneous_medium.h"
+
+#include <algorithm>
+#include <map>
+#include <tuple>
+#include <unordered_map>
+
+namespace umbra {
+
+HomogeneousBoxMedium::HomogeneousBoxMedium(float sigma_t, const Transform& object_to_world)
+    : sigma_t_(sigma_t), world_to_object_(object_to_world.inverse()) {
+    for (int i = 0; i < 8; ++i)
+        bounds_.extend(object_to_world.point(
+            Vec3(i & 1 ? 1.f : -1.f, i & 2 ? 1.f : -1.f, i & 4 ? 1.f : -1.f)));
+}
+
+void HomogeneousBoxMedium::majorants(const Ray& ray, float tmin, float tmax,
+                                     std::vector<MajorantSegment>& out) const {
+    // The object-space ray keeps the world-space parameter t (its direction is not renormalised).
+    const Ray local{world_to_object_.point(ray.o), world_to_object_.vector(ray.d)};
+    Bounds3 unit;
+    unit.lo = Vec3(-1.0f);
+    unit.hi = Vec3(1.0f);
+    float t0 = tmin, t1 = tmax;
+    if (unit.intersect(local, t0, t1) && t1 > t0 && sigma_t_ > 0) out.push_back({t0, t1, sigma_t_});
+}
+
+HomogeneousMeshMedium::HomogeneousMeshMedium(float sigma_t, TriangleMesh mesh)
+    : sigma_t_(sigma_t), mesh_(std::make_unique<TriangleMesh>(std::move(mesh))),
+      accel_(std::make_unique<Accel>()) {
+    accel_->add_mesh(*mesh_, 0);
+    accel_->commit();
+    for (const Vec3& p : mesh_->positions) bounds_.extend(p);
+}
+
+void HomogeneousMeshMedium::majorants(const Ray& ray, float tmin, float tmax,
+                                      std::vector<MajorantSegment>& out) const {
+    if (sigma_t_ <= 0) return;
+    float b0 = tmin, b1 = kInfinity;
+    if (!bounds_.intersect(ray, b0, b1)) return;
+    // All crossings from tmin on; their parity tells whether the ray starts inside.
+    float crossings[64];
+    int n = 0;
+    float t = tmin;
+    SurfaceHit hit;
+    while (n < 64 && accel_->intersect(ray, t, kInfinity, &hit)) {
+        crossings[n++] = hit.t;
+        t = hit.t * (1 + 1e-6f) + 1e-6f;
+    }
+    bool inside = (n % 2) == 1;
+    float start = tmin;
+    for (int i = 0; i <= n; ++i) {
+        const float end = i < n ? crossings[i] : kInfinity;
+        if (inside) {
+            const float a = std::max(start, tmin), b = std::min(end, tmax);
+            if (b > a) out.push_back({a, b, sigma_t_});
+        }
+        if (end >= tmax) break;
+        inside = !inside;
+        start = end;
+    }
+}
+
+size_t count_open_edges(const TriangleMesh& mesh) {
+    std::map<std::tuple<float, float, float>, uint32_t> weld;
+    std::vector<uint32_t> remap(mesh.positions.size());
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        const Vec3& p = mesh.positions[i];
+        remap[i] = weld.emplace(std::make_tuple(p.x, p.y, p.z), static_cast<uint32_t>(weld.size()))
+                       .first->second;
+    }
+    std::unordered_map<uint64_t, int> edges;
+    for (size_t t = 0; t < mesh.triangle_count(); ++t)
+        for (int e = 0; e < 3; ++e) {
+            uint32_t a = remap[mesh.indices[3 * t + e]],
+                     b = remap[mesh.indices[3 * t + (e + 1) % 3]];
+            if (a > b) std::swap(a, b);
+            ++edges[(static_cast<uint64_t>(a) << 32) | b];
+        }
+    size_t open = 0;
+    for (const auto& [key, count] : edges)
+        if (count != 2) ++open;
+    return open;
+}
+
+} // namespace umbra

@@ -1,0 +1,146 @@
+#include "core/media/tracking.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace umbra {
+namespace {
+
+struct TaggedSegment {
+    float t0, t1, sigma_major;
+    int medium;
+};
+
+// Reused per thread: tracking runs millions of times and must not allocate.
+thread_local std::vector<MajorantSegment> tl_segments;
+thread_local std::vector<TaggedSegment> tl_tagged;
+thread_local std::vector<float> tl_breaks;
+
+float exp_sample(Pcg32& rng, float sigma) {
+    return -std::log1p(-rng.uniform()) / sigma;
+}
+
+} // namespace
+
+MediumSet::MediumSet(std::vector<const Medium*> media) : media_(std::move(media)) {
+    if (media_.size() > 64) throw std::invalid_argument("at most 64 media are supported");
+    for (const Medium* m : media_) bounds_.push_back(m->world_bounds());
+}
+
+uint64_t MediumSet::overlapping(const Ray& ray, float tmax) const {
+    uint64_t mask = 0;
+    for (size_t i = 0; i < media_.size(); ++i) {
+        float t0 = 0, t1 = tmax;
+        if (bounds_[i].intersect(ray, t0, t1)) mask |= uint64_t(1) << i;
+    }
+    return mask;
+}
+
+MediumEvent MediumSet::delta_track(const Ray& ray, float tmax, uint64_t ignore, Pcg32& rng,
+                                   TrackingStats& stats) const {
+    MediumEvent ev;
+    const uint64_t active = overlapping(ray, tmax) & ~ignore;
+    if (!active) return ev;
+    auto& tagged = tl_tagged;
+    tagged.clear();
+    int count = 0;
+    for (size_t i = 0; i < media_.size(); ++i) {
+        if (!(active >> i & 1)) continue;
+        auto& segs = tl_segments;
+        segs.clear();
+        media_[i]->majorants(ray, 0.0f, tmax, segs);
+        if (!segs.empty()) ++count;
+        for (const auto& s : segs) tagged.push_back({s.t0, s.t1, s.sigma_major, int(i)});
+    }
+    if (tagged.empty()) return ev;
+
+    if (count == 1) {
+        // One medium: walk its segments directly.
+        for (const TaggedSegment& s : tagged) {
+            float t = s.t0;
+            for (;;) {
+                t += exp_sample(rng, s.sigma_major);
+                if (t >= s.t1) break;
+                ++stats.density_lookups;
+                if (rng.uniform() * s.sigma_major < media_[s.medium]->sigma_t(ray.at(t))) {
+                    ev.collided = true;
+                    ev.t = t;
+                    ev.medium = s.medium;
+                    return ev;
+                }
+            }
+        }
+        return ev;
+    }
+
+    // Several media: split the ray at every segment end; within each piece the combined
+    // majorant is the sum of the segments covering it.
+    auto& breaks = tl_breaks;
+    breaks.clear();
+    for (const auto& s : tagged) breaks.push_back(s.t0), breaks.push_back(s.t1);
+    std::sort(breaks.begin(), breaks.end());
+    breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
+    for (size_t b = 0; b + 1 < breaks.size(); ++b) {
+        const float a = breaks[b], e = breaks[b + 1];
+        const float mid = 0.5f * (a + e);
+        float major = 0;
+        for (const auto& s : tagged)
+            if (s.t0 <= mid && mid < s.t1) major += s.sigma_major;
+        if (major <= 0) continue;
+        float t = a;
+        for (;;) {
+            t += exp_sample(rng, major);
+            if (t >= e) break;
+            const Vec3 p = ray.at(t);
+            float u = rng.uniform() * major;
+            for (const auto& s : tagged) {
+                if (!(s.t0 <= mid && mid < s.t1)) continue;
+                ++stats.density_lookups;
+                const float st = media_[s.medium]->sigma_t(p);
+                if (u < st) {
+                    ev.collided = true;
+                    ev.t = t;
+                    ev.medium = s.medium;
+                    return ev;
+                }
+                u -= st;
+            }
+        }
+    }
+    return ev;
+}
+
+float MediumSet::transmittance(int m, const Ray& ray, float tmax, Pcg32& rng,
+                               TrackingStats& stats) const {
+    float t0 = 0, t1 = tmax;
+    if (!bounds_[m].intersect(ray, t0, t1)) return 1.0f;
+    auto& segs = tl_segments;
+    segs.clear();
+    media_[m]->majorants(ray, 0.0f, tmax, segs);
+    if (segs.empty()) return 1.0f;
+    const Medium& med = *media_[m];
+    if (med.homogeneous()) {
+        double tau = 0;
+        for (const auto& s : segs) tau += double(s.t1 - s.t0) * s.sigma_major;
+        return float(std::exp(-tau));
+    }
+    float tr = 1;
+    for (const auto& s : segs) {
+        float t = s.t0;
+        for (;;) {
+            t += exp_sample(rng, s.sigma_major);
+            if (t >= s.t1) break;
+            ++stats.density_lookups;
+            tr *= 1 - med.sigma_t(ray.at(t)) / s.sigma_major;
+            // Russian roulette on faint estimates keeps the cost bounded; unbiased.
+            if (tr < 0.1f) {
+                if (rng.uniform() < 0.5f) return 0.0f;
+                tr *= 2;
+            }
+        }
+    }
+    return std::max(tr, 0.0f);
+}
+
+} // namespace umbra

@@ -1,0 +1,227 @@
+#include "core/media/vdb_medium.h"
+
+#include <cmath>
+#include <mutex>
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+#include <stdexcept>
+
+namespace umbra {
+namespace {
+
+constexpr int kBlockLog2 = 3; // majorant cells are OpenVDB leaf nodes: 8^3 voxels
+constexpr int kBlock = 1 << kBlockLog2;
+
+void init_openvdb_once() {
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+
+} // namespace
+
+struct VdbMedium::Impl {
+    openvdb::FloatGrid::Ptr grid;
+    float scale = 1;
+    Transform index_to_world, world_to_index;
+    Bounds3 world_bounds;
+    // Majorant grid over leaf-node blocks: for cell c, the maximum density that trilinear
+    // interpolation can return anywhere inside it (leaf maxima dilated by one block, since the
+    // interpolation stencil reaches one voxel into the neighbours).
+    openvdb::Coord block_lo; // block coordinates of cell (0,0,0)
+    int dims[3] = {0, 0, 0};
+    std::vector<float> cell_max;
+    float global_max = 0;
+
+    float& cell(int x, int y, int z) { return cell_max[(size_t(z) * dims[1] + y) * dims[0] + x]; }
+    float cell(int x, int y, int z) const {
+        return cell_max[(size_t(z) * dims[1] + y) * dims[0] + x];
+    }
+
+    void build_majorants();
+};
+
+void VdbMedium::Impl::build_majorants() {
+    const openvdb::CoordBBox bb = grid->evalActiveVoxelBoundingBox();
+    if (bb.empty()) return;
+    // One extra block on every side holds the dilated majorants of the border.
+    const openvdb::Coord lo(bb.min().x() >> kBlockLog2, bb.min().y() >> kBlockLog2,
+                            bb.min().z() >> kBlockLog2);
+    const openvdb::Coord hi(bb.max().x() >> kBlockLog2, bb.max().y() >> kBlockLog2,
+                            bb.max().z() >> kBlockLog2);
+    block_lo = lo - openvdb::Coord(1);
+    for (int a = 0; a < 3; ++a) dims[a] = hi[a] - lo[a] + 3;
+    std::vector<float> raw(size_t(dims[0]) * dims[1] * dims[2], 0.0f);
+    auto raw_at = [&](const openvdb::Coord& block) -> float* {
+        const openvdb::Coord c = block - block_lo;
+        if (c.x() < 0 || c.y() < 0 || c.z() < 0 || c.x() >= dims[0] || c.y() >= dims[1] ||
+            c.z() >= dims[2])
+            return nullptr;
+        return &raw[(size_t(c.z()) * dims[1] + c.y()) * dims[0] + c.x()];
+    };
+    const openvdb::FloatTree& tree = grid->tree();
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+        float m = 0;
+        for (auto v = leaf->cbeginValueAll(); v; ++v) m = std::max(m, *v);
+        const openvdb::Coord o = leaf->origin();
+        if (float* r = raw_at({o.x() >> kBlockLog2, o.y() >> kBlockLog2, o.z() >> kBlockLog2}))
+            *r = std::max(*r, m);
+    }
+    // Active tiles of internal nodes cover many blocks with one value.
+    for (auto it = tree.cbeginValueOn(); it; ++it) {
+        if (it.isVoxelValue()) continue;
+        openvdb::CoordBBox tb;
+        it.getBoundingBox(tb);
+        const float v = *it;
+        for (int z = tb.min().z() >> kBlockLog2; z <= tb.max().z() >> kBlockLog2; ++z)
+            for (int y = tb.min().y() >> kBlockLog2; y <= tb.max().y() >> kBlockLog2; ++y)
+                for (int x = tb.min().x() >> kBlockLog2; x <= tb.max().x() >> kBlockLog2; ++x)
+                    if (float* r = raw_at({x, y, z})) *r = std::max(*r, v);
+    }
+    cell_max.assign(raw.size(), 0.0f);
+    for (int z = 0; z < dims[2]; ++z)
+        for (int y = 0; y < dims[1]; ++y)
+            for (int x = 0; x < dims[0]; ++x) {
+                float m = 0;
+                for (int dz = -1; dz <= 1; ++dz)
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            const int X = x + dx, Y = y + dy, Z = z + dz;
+                            if (X < 0 || Y < 0 || Z < 0 || X >= dims[0] || Y >= dims[1] ||
+                                Z >= dims[2])
+                                continue;
+                            m = std::max(m, raw[(size_t(Z) * dims[1] + Y) * dims[0] + X]);
+                        }
+                cell(x, y, z) = m * scale;
+                global_max = std::max(global_max, m);
+            }
+    // World bounds of the majorant grid (conservative: it includes the dilation border).
+    for (int i = 0; i < 8; ++i) {
+        const Vec3 corner(float((i & 1 ? dims[0] : 0) + block_lo.x()) * kBlock,
+                          float((i & 2 ? dims[1] : 0) + block_lo.y()) * kBlock,
+                          float((i & 4 ? dims[2] : 0) + block_lo.z()) * kBlock);
+        world_bounds.extend(index_to_world.point(corner));
+    }
+}
+
+VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, float density_scale,
+                     const Transform& object_to_world)
+    : impl_(std::make_unique<Impl>()) {
+    init_openvdb_once();
+    openvdb::GridBase::Ptr base;
+    try {
+        openvdb::io::File file(path);
+        file.open();
+        if (!file.hasGrid(grid_name)) {
+            std::string names;
+            for (auto it = file.beginName(); it != file.endName(); ++it)
+                names += (names.empty() ? "" : ", ") + *it;
+            throw std::runtime_error(path + ": no grid named '" + grid_name +
+                                     "' (grids: " + (names.empty() ? "none" : names) + ")");
+        }
+        base = file.readGrid(grid_name);
+        file.close();
+    } catch (const openvdb::Exception& e) {
+        throw std::runtime_error(path + ": cannot read OpenVDB file: " + e.what());
+    }
+    impl_->grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+    if (!impl_->grid)
+        throw std::runtime_error(path + ": grid '" + grid_name + "' is of type " + base->type() +
+                                 ", expected a float grid");
+    if (!impl_->grid->transform().isLinear())
+        throw std::runtime_error(path + ": grid '" + grid_name + "' has a non-linear transform");
+    if (impl_->grid->background() != 0.0f)
+        throw std::runtime_error(path + ": grid '" + grid_name +
+                                 "' has a non-zero background; density must be 0 outside it");
+    impl_->scale = density_scale;
+    // Index -> grid world is affine: recover its matrix from the images of the origin and axes.
+    const openvdb::Vec3d o = impl_->grid->indexToWorld(openvdb::Vec3d(0, 0, 0));
+    Mat4 m;
+    for (int a = 0; a < 3; ++a) {
+        openvdb::Vec3d e(0, 0, 0);
+        e[a] = 1;
+        const openvdb::Vec3d w = impl_->grid->indexToWorld(e) - o;
+        for (int r = 0; r < 3; ++r) m(r, a) = static_cast<float>(w[r]);
+    }
+    for (int r = 0; r < 3; ++r) m(r, 3) = static_cast<float>(o[r]);
+    impl_->index_to_world = object_to_world * Transform(m);
+    impl_->world_to_index = impl_->index_to_world.inverse();
+    impl_->build_majorants();
+}
+
+VdbMedium::~VdbMedium() = default;
+
+void VdbMedium::majorants(const Ray& ray, float tmin, float tmax,
+                          std::vector<MajorantSegment>& out) const {
+    const Impl& im = *impl_;
+    if (im.cell_max.empty()) return;
+    // March in block units: p(t) = o + t d with the same t as the world-space ray.
+    const Vec3 o = im.world_to_index.point(ray.o) / float(kBlock) -
+                   Vec3(float(im.block_lo.x()), float(im.block_lo.y()), float(im.block_lo.z()));
+    const Vec3 d = im.world_to_index.vector(ray.d) / float(kBlock);
+    Bounds3 grid_box;
+    grid_box.lo = Vec3(0.0f);
+    grid_box.hi = Vec3(float(im.dims[0]), float(im.dims[1]), float(im.dims[2]));
+    float t0 = tmin, t1 = tmax;
+    if (!grid_box.intersect({o, d}, t0, t1) || t1 <= t0) return;
+    // Amanatides-Woo traversal of the cells the ray crosses.
+    const Vec3 p = o + d * t0;
+    int cell[3], step[3];
+    float next[3], delta[3];
+    for (int a = 0; a < 3; ++a) {
+        cell[a] = std::clamp(int(std::floor(p[a])), 0, im.dims[a] - 1);
+        if (d[a] > 0) {
+            step[a] = 1;
+            delta[a] = 1 / d[a];
+            next[a] = t0 + (float(cell[a] + 1) - p[a]) / d[a];
+        } else if (d[a] < 0) {
+            step[a] = -1;
+            delta[a] = -1 / d[a];
+            next[a] = t0 + (float(cell[a]) - p[a]) / d[a];
+        } else {
+            step[a] = 0;
+            delta[a] = kInfinity;
+            next[a] = kInfinity;
+        }
+    }
+    float t = t0;
+    while (t < t1) {
+        const int axis =
+            next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
+        const float t_exit = std::min(next[axis], t1);
+        const float maj = im.cell(cell[0], cell[1], cell[2]);
+        if (maj > 0 && t_exit > t) {
+            // Merge with the previous segment when contiguous with the same bound.
+            if (!out.empty() && out.back().t1 == t && out.back().sigma_major == maj)
+                out.back().t1 = t_exit;
+            else
+                out.push_back({t, t_exit, maj});
+        }
+        t = t_exit;
+        cell[axis] += step[axis];
+        next[axis] += delta[axis];
+        if (cell[axis] < 0 || cell[axis] >= im.dims[axis]) break;
+    }
+}
+
+float VdbMedium::sigma_t(const Vec3& p) const {
+    const Vec3 q = impl_->world_to_index.point(p);
+    auto acc = impl_->grid->getConstUnsafeAccessor();
+    const float v = openvdb::tools::BoxSampler::sample(acc, openvdb::Vec3R(q.x, q.y, q.z));
+    return std::max(v, 0.0f) * impl_->scale;
+}
+
+Bounds3 VdbMedium::world_bounds() const {
+    return impl_->world_bounds;
+}
+size_t VdbMedium::active_voxels() const {
+    return impl_->grid->activeVoxelCount();
+}
+float VdbMedium::max_density() const {
+    return impl_->global_max;
+}
+size_t VdbMedium::memory_bytes() const {
+    return impl_->grid->memUsage() + impl_->cell_max.size() * sizeof(float);
+}
+
+} // namespace umbra

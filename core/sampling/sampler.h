@@ -1,0 +1,35 @@
+#pragma once
+// The default sampler: padded, Owen-scrambled Sobol (0,2)-sequence points (Burley 2020, "Practical
+// Hash-based Owen Scrambling"). Each pair of dimensions draws from the 2D Sobol sequence, with the
+// sample index shuffled and the values scrambled by hashes of (pixel, dimension), so dimensions
+// are decorrelated and the sampler needs no tables of direction numbers. Dimensions whose number
+// is not known in advance (free-flight distances in media, Russian roulette) use `rng()`.
+#include <cstdint>
+
+#include "core/math/vec3.h"
+#include "core/sampling/rng.h"
+
+namespace umbra {
+
+struct SampleKey {
+    uint64_t seed = 0; // scene seed
+    int frame = 0;
+    int px = 0, py = 0;
+    uint32_t index = 0; // sample index within the pixel
+};
+
+class Sampler {
+public:
+    explicit Sampler(const SampleKey& key);
+    float get1d();
+    Vec2 get2d();
+    Pcg32& rng() { return rng_; }
+
+private:
+    uint64_t pixel_hash_;
+    uint32_t index_;
+    uint32_t dimension_ = 0;
+    Pcg32 rng_;
+};
+
+} // namespace umbra

@@ -1,0 +1,43 @@
+#include "core/scene/scene.h"
+
+namespace umbra {
+
+int Scene::find_object(const std::string& name) const {
+    for (size_t i = 0; i < objects.size(); ++i)
+        if (objects[i].name == name) return int(i);
+    return -1;
+}
+
+void Scene::finalize() {
+    accel = std::make_unique<Accel>();
+    for (size_t i = 0; i < objects.size(); ++i) {
+        SceneObject& o = objects[i];
+        if (o.kind != ObjectKind::Surface) continue;
+        if (o.is_sphere)
+            accel->add_sphere(o.sphere, int(i));
+        else
+            accel->add_mesh(*o.mesh, int(i));
+        const Material& m = materials[o.material];
+        if (m.type == MaterialType::Emission && !is_black(m.emission) && !o.is_sphere) {
+            Light l;
+            l.type = LightType::Area;
+            l.name = o.name;
+            l.object = int(i);
+            l.mesh = o.mesh.get();
+            l.emission = m.emission;
+            l.two_sided = m.two_sided;
+            prepare_area_light(l);
+            o.area_light = int(lights.size());
+            lights.push_back(std::move(l));
+        }
+    }
+    accel->commit();
+    std::vector<const Medium*> ms;
+    for (const auto& m : media) ms.push_back(m.get());
+    medium_set = std::make_unique<MediumSet>(std::move(ms));
+    environment = -1;
+    for (size_t i = 0; i < lights.size(); ++i)
+        if (lights[i].is_environment()) environment = int(i);
+}
+
+} // namespace umbra

@@ -1,0 +1,59 @@
+#pragma once
+// A validated, ready-to-render scene: everything the integrator needs, in world space.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/camera/camera.h"
+#include "core/geometry/accel.h"
+#include "core/lights/light.h"
+#include "core/materials/material.h"
+#include "core/media/medium.h"
+#include "core/media/tracking.h"
+
+namespace umbra {
+
+enum class FilterType { Box, Gaussian, BlackmanHarris };
+
+struct RenderSettings {
+    int spp = 16;
+    int max_depth = 8; // scattering events (surface or medium), not null collisions
+    int rr_depth = 3;  // Russian roulette starts after this many events
+    uint64_t seed = 0;
+    FilterType filter = FilterType::Gaussian;
+    float filter_radius = 1.5f; // pixels (box: half-width)
+};
+
+enum class ObjectKind { Surface, Medium };
+
+struct SceneObject {
+    std::string name;
+    ObjectKind kind = ObjectKind::Surface;
+    int material = -1;                  // surfaces
+    int medium = -1;                    // media: index into Scene::media
+    std::unique_ptr<TriangleMesh> mesh; // triangle surfaces (world space)
+    bool is_sphere = false;
+    Sphere sphere;
+    int area_light = -1; // index into Scene::lights for emissive surfaces
+};
+
+struct Scene {
+    std::string path; // the scene file, for messages
+    RenderSettings settings;
+    Camera camera;
+    std::vector<Material> materials;
+    std::vector<SceneObject> objects;
+    std::vector<std::unique_ptr<Medium>> media;
+    std::vector<int> medium_object; // media index -> object index
+    std::vector<Light> lights;
+    int environment = -1; // index into lights, or -1 (black)
+    std::unique_ptr<Accel> accel;
+    std::unique_ptr<MediumSet> medium_set;
+
+    int find_object(const std::string& name) const;
+    // Builds the Embree scene, area-light tables and the medium set. Called once after loading.
+    void finalize();
+};
+
+} // namespace umbra

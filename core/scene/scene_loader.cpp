@@ -1,0 +1,466 @@
+#include "core/scene/scene_loader.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "core/media/homogeneous_medium.h"
+#include "core/media/vdb_medium.h"
+
+namespace umbra {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+class Loader {
+public:
+    Loader(const std::string& name, const std::string& base_dir) : name_(name), base_(base_dir) {}
+    std::unique_ptr<Scene> load(const json& doc);
+
+private:
+    std::string name_, base_;
+    std::unique_ptr<Scene> scene_;
+    std::map<std::string, int> material_names_;
+    std::map<std::string, std::string> used_names_; // object/light name -> JSON path
+
+    std::string resolve(const JsonNode& n) const {
+        const std::string f = n.string();
+        if (f.empty()) n.fail("file name is empty");
+        const fs::path p(f);
+        const std::string full =
+            p.is_absolute() ? f : (fs::path(base_) / p).lexically_normal().string();
+        if (!fs::exists(full)) n.fail("file not found: " + full);
+        if (!fs::is_regular_file(full)) n.fail("not a regular file: " + full);
+        return full;
+    }
+    void claim_name(const JsonNode& n, const std::string& name) {
+        if (name.empty()) n.fail("name must not be empty");
+        const auto [it, fresh] = used_names_.emplace(name, n.path());
+        if (!fresh) n.fail("duplicate name '" + name + "' (already used by " + it->second + ")");
+    }
+
+    void read_render(const JsonNode& n);
+    void read_camera(const JsonNode& n);
+    Material read_material(const JsonNode& n);
+    int material_ref(const JsonNode& n);
+    void read_object(const JsonNode& n);
+    void read_light(const JsonNode& n);
+    Transform read_transform(const JsonNode& n);
+    Transform read_transform_op(const JsonNode& n);
+};
+
+Transform Loader::read_transform_op(const JsonNode& n) {
+    n.expect_object();
+    if (n.raw().size() != 1)
+        n.fail("a transform step has exactly one of translate, rotate, scale, matrix, look_at");
+    try {
+        if (auto t = n.get("translate")) return Transform::translate(t->vec3());
+        if (auto s = n.get("scale")) {
+            const Vec3 v = s->is_number() ? Vec3(float(s->number())) : s->vec3();
+            if (v.x == 0 || v.y == 0 || v.z == 0) s->fail("scale must be non-zero on every axis");
+            return Transform::scale(v);
+        }
+        if (auto r = n.get("rotate")) {
+            r->allow({"axis", "angle"});
+            const Vec3 axis = r->at("axis").vec3();
+            if (length(axis) == 0) r->at("axis").fail("rotation axis must be non-zero");
+            return Transform::rotate(float(r->at("angle").number()), axis);
+        }
+        if (auto m = n.get("matrix")) {
+            if (!m->is_array() || m->size() != 16)
+                m->fail("expected 16 numbers (a row-major 4x4 matrix)");
+            Mat4 mat;
+            for (size_t i = 0; i < 16; ++i) mat.m[i] = float((*m)[i].number());
+            if (mat(3, 0) != 0 || mat(3, 1) != 0 || mat(3, 2) != 0 || mat(3, 3) != 1)
+                m->fail("the last row must be [0, 0, 0, 1] (affine transforms only)");
+            try {
+                return Transform(mat);
+            } catch (const std::invalid_argument&) {
+                m->fail("matrix is singular");
+            }
+        }
+        if (auto l = n.get("look_at")) {
+            l->allow({"eye", "target", "up"});
+            const Vec3 eye = l->at("eye").vec3(), target = l->at("target").vec3();
+            const Vec3 up = l->has("up") ? l->at("up").vec3() : Vec3(0, 1, 0);
+            if (length(target - eye) == 0) l->fail("eye and target coincide");
+            if (length(cross(up, target - eye)) < 1e-6f * length(target - eye) * length(up))
+                l->fail("up is parallel to the viewing direction");
+            return Transform::look_at(eye, target, up);
+        }
+    } catch (const std::invalid_argument& e) {
+        n.fail(e.what());
+    }
+    n.fail("unknown transform step '" + n.raw().begin().key() +
+           "'; allowed: translate, rotate, scale, matrix, look_at");
+}
+
+Transform Loader::read_transform(const JsonNode& n) {
+    if (n.is_object()) return read_transform_op(n);
+    if (!n.is_array()) n.fail("expected a transform step (object) or an array of steps");
+    // Steps apply in order: the first listed acts on the object first.
+    Transform t;
+    for (size_t i = 0; i < n.size(); ++i) t = read_transform_op(n[i]) * t;
+    return t;
+}
+
+void Loader::read_render(const JsonNode& n) {
+    n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop"});
+    RenderSettings& s = scene_->settings;
+    Camera& c = scene_->camera;
+    if (auto r = n.get("resolution")) {
+        if (!r->is_array() || r->size() != 2) r->fail("expected [width, height]");
+        c.width = (*r)[0].integer(1, 16384);
+        c.height = (*r)[1].integer(1, 16384);
+    }
+    s.spp = n.integer_or("spp", s.spp, 1, 1 << 20);
+    s.max_depth = n.integer_or("max_depth", s.max_depth, 1, 1024);
+    s.rr_depth = n.integer_or("rr_depth", s.rr_depth, 1, 1024);
+    if (auto sd = n.get("seed")) s.seed = sd->uinteger();
+    c.crop_x0 = 0, c.crop_y0 = 0, c.crop_x1 = c.width, c.crop_y1 = c.height;
+    if (auto cr = n.get("crop")) {
+        if (!cr->is_array() || cr->size() != 4) cr->fail("expected [x0, y0, x1, y1] in pixels");
+        c.crop_x0 = (*cr)[0].integer(0, c.width - 1);
+        c.crop_y0 = (*cr)[1].integer(0, c.height - 1);
+        c.crop_x1 = (*cr)[2].integer(c.crop_x0 + 1, c.width);
+        c.crop_y1 = (*cr)[3].integer(c.crop_y0 + 1, c.height);
+    }
+    if (auto f = n.get("filter")) {
+        f->allow({"type", "radius"});
+        const std::string t = f->at("type").string();
+        if (t == "box") {
+            s.filter = FilterType::Box;
+            s.filter_radius = 0.5f;
+        } else if (t == "gaussian") {
+            s.filter = FilterType::Gaussian;
+            s.filter_radius = 1.5f;
+        } else if (t == "blackman-harris") {
+            s.filter = FilterType::BlackmanHarris;
+            s.filter_radius = 2.0f;
+        } else
+            f->at("type").fail("unknown filter '" + t +
+                               "'; allowed: box, gaussian, blackman-harris");
+        s.filter_radius = float(f->number_or("radius", s.filter_radius, 0.1, 8));
+    }
+}
+
+void Loader::read_camera(const JsonNode& n) {
+    n.allow({"type", "eye", "target", "up", "transform", "fov", "lens_radius", "focus_distance"});
+    Camera& c = scene_->camera;
+    if (n.has("type") && n.at("type").string() != "perspective")
+        n.at("type").fail("unknown camera type '" + n.at("type").string() +
+                          "'; allowed: perspective");
+    if (n.has("transform")) {
+        if (n.has("eye") || n.has("target"))
+            n.fail("give either eye/target/up or transform, not both");
+        c.camera_to_world = read_transform(n.at("transform"));
+    } else {
+        const Vec3 eye = n.at("eye").vec3(), target = n.at("target").vec3();
+        const Vec3 up = n.has("up") ? n.at("up").vec3() : Vec3(0, 1, 0);
+        if (length(target - eye) == 0) n.fail("eye and target coincide");
+        if (length(cross(up, target - eye)) < 1e-6f * length(target - eye) * length(up))
+            n.fail("up is parallel to the viewing direction");
+        c.camera_to_world = Transform::look_at(eye, target, up);
+    }
+    c.fov_y_degrees = float(n.number_or("fov", 40, 0.01, 179.9));
+    c.lens_radius = float(n.number_or("lens_radius", 0, 0, 1e6));
+    c.focus_distance = float(n.number_or("focus_distance", 1, 1e-6, 1e9));
+}
+
+Material Loader::read_material(const JsonNode& n) {
+    n.expect_object();
+    const std::string type = n.at("type").string();
+    Material m;
+    if (type == "diffuse") {
+        n.allow({"type", "albedo"});
+        m.type = MaterialType::Diffuse;
+        m.albedo = n.color_or("albedo", Rgb(0.8f), 0, 1);
+    } else if (type == "conductor" || type == "mirror") {
+        n.allow({"type", "albedo", "roughness", "eta", "k"});
+        m.type = MaterialType::Conductor;
+        m.albedo = n.color_or("albedo", Rgb(0.95f), 0, 1);
+        m.roughness = type == "mirror" ? 0.0f : float(n.number_or("roughness", 0.2, 0, 1));
+        if (type == "mirror" && n.has("roughness"))
+            n.at("roughness").fail("a mirror has no roughness; use type conductor");
+        if (n.has("eta") != n.has("k")) n.fail("give both eta and k, or neither");
+        if (n.has("eta")) {
+            m.use_complex_ior = true;
+            m.eta = n.at("eta").color(0.01, 100);
+            m.k = n.at("k").color(0, 100);
+        }
+    } else if (type == "dielectric" || type == "glass") {
+        n.allow({"type", "ior", "transmittance"});
+        m.type = MaterialType::Dielectric;
+        m.ior = float(n.number_or("ior", 1.5, 1.0001, 4));
+        m.transmittance = n.color_or("transmittance", Rgb(1.0f), 0, 1);
+    } else if (type == "emission") {
+        n.allow({"type", "radiance", "two_sided"});
+        m.type = MaterialType::Emission;
+        m.emission = n.at("radiance").color(0, 1e9);
+        m.two_sided = n.boolean_or("two_sided", false);
+    } else {
+        n.at("type").fail("unknown material type '" + type +
+                          "'; allowed: diffuse, conductor, mirror, dielectric, glass, emission");
+    }
+    return m;
+}
+
+int Loader::material_ref(const JsonNode& n) {
+    if (n.is_string()) {
+        const auto it = material_names_.find(n.string());
+        if (it == material_names_.end()) n.fail("unknown material '" + n.string() + "'");
+        return it->second;
+    }
+    if (!n.is_object()) n.fail("expected a material name or an inline material object");
+    scene_->materials.push_back(read_material(n));
+    return int(scene_->materials.size() - 1);
+}
+
+void Loader::read_object(const JsonNode& n) {
+    n.allow({"name", "shape", "material", "medium", "transform"});
+    SceneObject o;
+    o.name = n.at("name").string();
+    claim_name(n.at("name"), o.name);
+    const Transform xf = n.has("transform") ? read_transform(n.at("transform")) : Transform();
+    if (n.has("shape") == n.has("medium"))
+        n.fail("an object has exactly one of 'shape' or 'medium'");
+
+    if (auto sh = n.get("shape")) {
+        o.kind = ObjectKind::Surface;
+        o.material = material_ref(n.at("material"));
+        const std::string type = sh->at("type").string();
+        if (type == "quad" || type == "box") {
+            sh->allow({"type"});
+            o.mesh = std::make_unique<TriangleMesh>(type == "quad" ? make_quad() : make_box());
+        } else if (type == "mesh") {
+            sh->allow({"type", "file"});
+            const std::string file = resolve(sh->at("file"));
+            try {
+                o.mesh = std::make_unique<TriangleMesh>(load_mesh_file(file));
+            } catch (const std::runtime_error& e) {
+                sh->at("file").fail(e.what());
+            }
+        } else if (type == "sphere") {
+            sh->allow({"type", "radius", "center"});
+            float s = 1;
+            if (!xf.is_similarity(&s))
+                n.at("transform")
+                    .fail("a sphere's transform must not scale non-uniformly; use a mesh");
+            o.is_sphere = true;
+            o.sphere.center = xf.point(sh->has("center") ? sh->at("center").vec3() : Vec3(0.0f));
+            o.sphere.radius = float(sh->number_or("radius", 1, 1e-6, 1e9)) * s;
+            if (scene_->materials[o.material].type == MaterialType::Emission)
+                n.at("material").fail("emissive spheres are not supported; use a mesh");
+        } else {
+            sh->at("type").fail("unknown shape type '" + type +
+                                "'; allowed: quad, box, sphere, mesh");
+        }
+        if (o.mesh) o.mesh->transform(xf);
+    } else {
+        if (n.has("material")) n.at("material").fail("a medium object has no material");
+        const JsonNode m = n.at("medium");
+        o.kind = ObjectKind::Medium;
+        const std::string type = m.at("type").string();
+        std::unique_ptr<Medium> med;
+        if (type == "homogeneous") {
+            m.allow({"type", "density", "sigma_a", "sigma_s", "albedo", "g", "bounds"});
+            float sigma_t = 0;
+            Rgb albedo(1.0f);
+            if (m.has("density")) {
+                if (m.has("sigma_a") || m.has("sigma_s"))
+                    m.fail("give density + albedo, or sigma_a + sigma_s, not both");
+                sigma_t = float(m.at("density").number(0, 1e9));
+                albedo = m.color_or("albedo", Rgb(1.0f), 0, 1);
+            } else {
+                if (m.has("albedo"))
+                    m.at("albedo").fail(
+                        "albedo goes with density; with sigma_a and sigma_s it is implied");
+                const float sa = float(m.at("sigma_a").number(0, 1e9));
+                const float ss = float(m.at("sigma_s").number(0, 1e9));
+                sigma_t = sa + ss;
+                albedo = Rgb(sigma_t > 0 ? ss / sigma_t : 0.0f);
+            }
+            const std::string bounds_type =
+                m.has("bounds") ? m.at("bounds").at("type").string() : "box";
+            if (bounds_type == "box") {
+                if (m.has("bounds")) m.at("bounds").allow({"type"});
+                med = std::make_unique<HomogeneousBoxMedium>(sigma_t, xf);
+            } else if (bounds_type == "mesh") {
+                const JsonNode b = m.at("bounds");
+                b.allow({"type", "file"});
+                const std::string file = resolve(b.at("file"));
+                TriangleMesh mesh;
+                try {
+                    mesh = load_mesh_file(file);
+                } catch (const std::runtime_error& e) {
+                    b.at("file").fail(e.what());
+                }
+                if (const size_t open = count_open_edges(mesh))
+                    b.at("file").fail(file + ": medium bounds must be a closed mesh (" +
+                                      std::to_string(open) + " open edges)");
+                mesh.transform(xf);
+                med = std::make_unique<HomogeneousMeshMedium>(sigma_t, std::move(mesh));
+            } else {
+                m.at("bounds").at("type").fail("unknown bounds type '" + bounds_type +
+                                               "'; allowed: box, mesh");
+            }
+            med->albedo = albedo;
+        } else if (type == "vdb") {
+            m.allow({"type", "file", "grid", "density_scale", "albedo", "g"});
+            const std::string file = resolve(m.at("file"));
+            try {
+                med =
+                    std::make_unique<VdbMedium>(file, m.string_or("grid", "density"),
+                                                float(m.number_or("density_scale", 1, 0, 1e9)), xf);
+            } catch (const std::runtime_error& e) {
+                m.at("file").fail(e.what());
+            }
+            med->albedo = m.color_or("albedo", Rgb(1.0f), 0, 1);
+        } else {
+            m.at("type").fail("unknown medium type '" + type + "'; allowed: homogeneous, vdb");
+        }
+        med->g = float(m.number_or("g", 0, -0.99, 0.99));
+        o.medium = int(scene_->media.size());
+        scene_->media.push_back(std::move(med));
+        scene_->medium_object.push_back(int(scene_->objects.size()));
+    }
+    scene_->objects.push_back(std::move(o));
+}
+
+void Loader::read_light(const JsonNode& n) {
+    n.expect_object();
+    Light l;
+    const std::string type = n.at("type").string();
+    l.name = n.string_or("name", type + std::to_string(scene_->lights.size()));
+    claim_name(n.has("name") ? n.at("name") : n, l.name);
+    if (type == "point") {
+        n.allow({"name", "type", "position", "intensity"});
+        l.type = LightType::Point;
+        l.position = n.at("position").vec3();
+        l.intensity = n.at("intensity").color(0, 1e12);
+    } else if (type == "spot") {
+        n.allow({"name", "type", "position", "target", "intensity", "cone_angle", "falloff_angle"});
+        l.type = LightType::Spot;
+        l.position = n.at("position").vec3();
+        const Vec3 target = n.at("target").vec3();
+        if (length(target - l.position) == 0) n.at("target").fail("target coincides with position");
+        l.direction = normalize(target - l.position);
+        l.intensity = n.at("intensity").color(0, 1e12);
+        const float cone = float(n.number_or("cone_angle", 30, 0.01, 90));
+        const float falloff = float(n.number_or("falloff_angle", 5, 0, cone));
+        l.cos_outer = std::cos(cone * kPi / 180);
+        l.cos_inner = std::cos((cone - falloff) * kPi / 180);
+    } else if (type == "directional") {
+        n.allow({"name", "type", "direction", "irradiance"});
+        l.type = LightType::Directional;
+        const Vec3 d = n.at("direction").vec3();
+        if (length(d) == 0) n.at("direction").fail("direction must be non-zero");
+        l.direction = normalize(d);
+        l.intensity = n.at("irradiance").color(0, 1e12);
+    } else if (type == "environment") {
+        n.allow({"name", "type", "radiance", "file", "scale", "transform"});
+        if (scene_->environment >= 0) n.fail("only one environment light is allowed");
+        if (n.has("file")) {
+            if (n.has("radiance")) n.fail("give radiance (constant) or file (image), not both");
+            l.type = LightType::ImageEnvironment;
+            const std::string file = resolve(n.at("file"));
+            try {
+                l.image = load_environment_exr(file);
+            } catch (const std::runtime_error& e) {
+                n.at("file").fail(e.what());
+            }
+            l.radiance = n.color_or("scale", Rgb(1.0f), 0, 1e9);
+            if (n.has("transform")) l.world_to_env = read_transform(n.at("transform")).inverse();
+        } else {
+            if (n.has("scale") || n.has("transform"))
+                n.fail("scale and transform go with an image environment (file)");
+            l.type = LightType::ConstantEnvironment;
+            l.radiance = n.at("radiance").color(0, 1e9);
+        }
+        scene_->environment = int(scene_->lights.size());
+    } else {
+        n.at("type").fail("unknown light type '" + type +
+                          "'; allowed: point, spot, directional, environment (area lights are "
+                          "objects with an emission material)");
+    }
+    scene_->lights.push_back(std::move(l));
+}
+
+std::unique_ptr<Scene> Loader::load(const json& doc) {
+    scene_ = std::make_unique<Scene>();
+    scene_->path = name_;
+    const JsonNode root(doc, "", name_);
+    root.expect_object();
+    root.allow({"render", "camera", "materials", "objects", "lights", "umbra"});
+    if (auto r = root.get("render")) read_render(*r);
+    read_camera(root.at("camera"));
+    if (auto ms = root.get("materials")) {
+        ms->expect_object();
+        for (auto it = ms->raw().begin(); it != ms->raw().end(); ++it) {
+            const JsonNode m(it.value(), "materials." + it.key(), name_);
+            scene_->materials.push_back(read_material(m));
+            material_names_[it.key()] = int(scene_->materials.size() - 1);
+        }
+    }
+    const JsonNode objs = root.at("objects");
+    objs.expect_array();
+    for (size_t i = 0; i < objs.size(); ++i) read_object(objs[i]);
+    if (auto ls = root.get("lights")) {
+        ls->expect_array();
+        for (size_t i = 0; i < ls->size(); ++i) read_light((*ls)[i]);
+    }
+    scene_->finalize();
+    if (scene_->lights.empty())
+        root.fail("the scene has no light (no emissive object, point/spot/directional or "
+                  "environment light)");
+    return std::move(scene_);
+}
+
+std::string describe_parse_error(const std::string& text, const json::parse_error& e) {
+    // Turn the byte offset into line:column, which is what an editor shows.
+    size_t line = 1, col = 1;
+    const size_t end = std::min<size_t>(e.byte ? e.byte - 1 : 0, text.size());
+    for (size_t i = 0; i < end; ++i) {
+        if (text[i] == '\n')
+            ++line, col = 1;
+        else
+            ++col;
+    }
+    std::string what = e.what();
+    const auto pos = what.find("syntax error");
+    if (pos != std::string::npos) what = what.substr(pos);
+    return std::to_string(line) + ":" + std::to_string(col) + ": not valid JSON: " + what;
+}
+
+} // namespace
+
+std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
+                                              const std::string& base_dir) {
+    json doc;
+    try {
+        doc = json::parse(text);
+    } catch (const json::parse_error& e) {
+        throw SceneError(name + ":" + describe_parse_error(text, e));
+    } catch (const json::exception& e) {
+        // e.g. a number too large for a double
+        std::string what = e.what();
+        const auto pos = what.find("] ");
+        throw SceneError(
+            name + ": not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+    }
+    return Loader(name, base_dir).load(doc);
+}
+
+std::unique_ptr<Scene> load_scene(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw SceneError(path + ": cannot open scene file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string base = fs::path(path).parent_path().string();
+    return load_scene_from_string(ss.str(), path, base.empty() ? "." : base);
+}
+
+} // namespace umbra

@@ -1,0 +1,467 @@
+// make_smoke: writes a procedural smoke density grid (OpenVDB FloatGrid "density") for test
+// scenes, so the repository does not have to ship large .vdb assets.
+//
+// World space is the unit cube [0,1]^3 with Y up; voxel (i,j,k) for i,j,k in [0,res) is sampled
+// at ((i+0.5)/res, (j+0.5)/res, (k+0.5)/res).
+
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <numeric>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <system_error>
+
+namespace {
+
+using Vec3 = openvdb::Vec3f;
+
+constexpr int kExitBadArgs = 2;
+constexpr int kExitFailure = 1;
+
+// Gradient noise and its fBm stay within about +-1.01 (measured); the margin keeps the culling
+// bounds below conservative.
+constexpr float kNoiseBound = 1.1f;
+// Rounded up for the same reason.
+constexpr float kSqrt2 = 1.4143f;
+
+float clamp01(float x) {
+    return std::clamp(x, 0.0f, 1.0f);
+}
+
+float smoothstep(float edge0, float edge1, float x) {
+    const float t = clamp01((x - edge0) / (edge1 - edge0));
+    return t * t * (3.0f - 2.0f * t);
+}
+
+float lerp(float a, float b, float t) {
+    return a + t * (b - a);
+}
+
+// splitmix64 rather than std:: distributions, whose output is implementation-defined, so the
+// same seed gives the same smoke with any standard library.
+uint64_t splitmix64(uint64_t& state) {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+float random01(uint64_t& state) {
+    return static_cast<float>(splitmix64(state) >> 40) / static_cast<float>(1ull << 24);
+}
+
+// Improved-Perlin-style gradient noise over a seeded permutation table.
+class GradientNoise {
+public:
+    explicit GradientNoise(uint64_t seed) {
+        std::iota(perm_.begin(), perm_.begin() + 256, 0);
+        uint64_t state = seed;
+        for (int i = 255; i > 0; --i) {
+            const auto j = static_cast<int>(splitmix64(state) % static_cast<uint64_t>(i + 1));
+            std::swap(perm_[i], perm_[j]);
+        }
+        std::copy(perm_.begin(), perm_.begin() + 256, perm_.begin() + 256);
+    }
+
+    float operator()(const Vec3& p) const {
+        const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+        const int X = static_cast<int>(fx) & 255;
+        const int Y = static_cast<int>(fy) & 255;
+        const int Z = static_cast<int>(fz) & 255;
+        const float x = p.x() - fx, y = p.y() - fy, z = p.z() - fz;
+        const float u = fade(x), v = fade(y), w = fade(z);
+
+        const int A = perm_[X] + Y, AA = perm_[A] + Z, AB = perm_[A + 1] + Z;
+        const int B = perm_[X + 1] + Y, BA = perm_[B] + Z, BB = perm_[B + 1] + Z;
+
+        const float x00 = lerp(grad(perm_[AA], x, y, z), grad(perm_[BA], x - 1, y, z), u);
+        const float x10 = lerp(grad(perm_[AB], x, y - 1, z), grad(perm_[BB], x - 1, y - 1, z), u);
+        const float x01 =
+            lerp(grad(perm_[AA + 1], x, y, z - 1), grad(perm_[BA + 1], x - 1, y, z - 1), u);
+        const float x11 =
+            lerp(grad(perm_[AB + 1], x, y - 1, z - 1), grad(perm_[BB + 1], x - 1, y - 1, z - 1), u);
+        return lerp(lerp(x00, x10, v), lerp(x01, x11, v), w);
+    }
+
+    // Normalised by the amplitude sum so the result stays within the single-octave range.
+    float fbm(Vec3 p, int octaves) const {
+        float sum = 0.0f, amp = 1.0f, norm = 0.0f;
+        for (int o = 0; o < octaves; ++o) {
+            sum += amp * (*this)(p);
+            norm += amp;
+            amp *= 0.5f;
+            // Non-integer lacunarity and a shift per octave keep the octaves' lattices from
+            // lining up, which would otherwise show as axis-aligned streaks.
+            p = p * 2.03f + Vec3(17.31f, 5.17f, 11.73f);
+        }
+        return sum / norm;
+    }
+
+    // |noise| folded to [-1, 1.2]: rounded, cauliflower-like billows suit a bursting puff.
+    float billow(Vec3 p, int octaves) const {
+        float sum = 0.0f, amp = 1.0f, norm = 0.0f;
+        for (int o = 0; o < octaves; ++o) {
+            sum += amp * (2.0f * std::abs((*this)(p)) - 1.0f);
+            norm += amp;
+            amp *= 0.5f;
+            p = p * 2.03f + Vec3(17.31f, 5.17f, 11.73f);
+        }
+        return sum / norm;
+    }
+
+    Vec3 fbm3(const Vec3& p, int octaves) const {
+        // Distant offsets decorrelate the three components while sharing one table.
+        return Vec3(fbm(p, octaves), fbm(p + Vec3(31.7f, 12.3f, 47.1f), octaves),
+                    fbm(p + Vec3(-23.9f, 41.3f, -7.7f), octaves));
+    }
+
+private:
+    static float fade(float t) { return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f); }
+
+    static float grad(int hash, float x, float y, float z) {
+        const int h = hash & 15;
+        const float u = h < 8 ? x : y;
+        const float v = h < 4 ? y : (h == 12 || h == 14 ? x : z);
+        return ((h & 1) ? -u : u) + ((h & 2) ? -v : v);
+    }
+
+    std::array<int, 512> perm_{};
+};
+
+// Fades to exactly zero in the outermost voxel layer so the active region never touches the
+// cube's faces; `floor` false leaves the bottom face open for smoke that sits on the ground.
+class EdgeWindow {
+public:
+    EdgeWindow(int res, bool floor) : voxel_(1.0f / static_cast<float>(res)), floor_(floor) {}
+
+    float operator()(const Vec3& p) const {
+        float w = ramp(p.x()) * ramp(1.0f - p.x()) * ramp(p.z()) * ramp(1.0f - p.z()) *
+                  ramp(1.0f - p.y());
+        if (floor_) w *= ramp(p.y());
+        return w;
+    }
+
+private:
+    float ramp(float dist) const { return smoothstep(voxel_, voxel_ + 0.03f, dist); }
+
+    float voxel_;
+    bool floor_;
+};
+
+// A rising plume: a thin jet at the source that widens, leans, curls and breaks up into wisps
+// as turbulence grows with height.
+class PlumeField {
+public:
+    PlumeField(uint64_t seed, int frame, int res) : noise_(seed), window_(res, true) {
+        uint64_t state = seed ^ 0x5EEDC0FFEEull;
+        const float angle = 6.2831853f * random01(state);
+        leanX_ = std::cos(angle);
+        leanZ_ = std::sin(angle);
+        curlPhaseA_ = 6.2831853f * random01(state);
+        curlPhaseB_ = 6.2831853f * random01(state);
+        // Moving the noise domain down makes the turbulence rise with the frame number.
+        rise_ = Vec3(0.0f, 0.012f * static_cast<float>(frame), 0.0f);
+    }
+
+    float density(const Vec3& p) const {
+        const float t0 = heightParam(p.y());
+        // Two warp scales: a slow one bends the whole column, a fast one tears at its edges.
+        const Vec3 sway = noise_.fbm3((p - rise_ * 0.5f) * 1.3f + Vec3(9.1f, 2.3f, 4.7f), 2);
+        const Vec3 tear = noise_.fbm3((p - rise_) * 3.0f, 3);
+        const Vec3 pw = p + sway * swayAmp(t0) + tear * warpAmp(t0);
+
+        const float t = heightParam(pw.y());
+        float cx, cz;
+        centre(t, cx, cz);
+        const float dx = pw.x() - cx, dz = pw.z() - cz;
+        const float below = std::max(0.0f, kSourceY - pw.y());
+        const float d = std::sqrt(dx * dx + dz * dz + below * below) / radius(t);
+
+        const float n = noise_.fbm((pw - rise_) * 9.0f + Vec3(3.1f, 7.7f, 1.9f), 5);
+        const float shape = 1.0f - d + turbulence(t) * n;
+        if (shape <= 0.0f) return 0.0f;
+
+        float dens = smoothstep(0.0f, 0.6f, shape);
+        // Ridges of |noise| are thin sheets; carving the column with them gives the wisps and
+        // folds that make it read as smoke instead of a solid cone.
+        const float m = noise_.fbm((pw - rise_) * 13.0f + Vec3(8.3f, 1.1f, 6.2f), 4);
+        const float wisps = smoothstep(0.1f, 1.0f, 1.0f - 2.2f * std::abs(m));
+        dens *= lerp(1.0f, wisps, 0.3f + 0.6f * t);
+        dens *= 1.0f - 0.55f * t;                 // dilutes as it spreads
+        dens *= 1.0f - smoothstep(0.7f, 1.0f, t); // dissipates before the top
+        return dens * window_(p);
+    }
+
+    // Conservative bound on the horizontal distance from the cube's vertical axis of any voxel
+    // in the row at height y that can have density; negative when the whole row is empty.
+    float rowRadius(float y) const {
+        const float t = heightParam(y);
+        const float warp = kNoiseBound * (warpAmp(t) + swayAmp(t));
+        if (y - warp > kTop) return -1.0f;
+        const float th = heightParam(y + warp);
+        const float maxCentreOffset = kLean + kCurl * kSqrt2;
+        return maxCentreOffset + radius(th) * (1.0f + kNoiseBound * turbulence(th)) + warp * kSqrt2;
+    }
+
+private:
+    static constexpr float kSourceY = 0.05f;
+    static constexpr float kTop = 0.93f;
+    static constexpr float kLean = 0.12f;
+    static constexpr float kCurl = 0.03f;
+
+    static float heightParam(float y) { return clamp01((y - kSourceY) / (kTop - kSourceY)); }
+    static float radius(float t) { return 0.025f + 0.16f * std::pow(t, 0.75f); }
+    static float turbulence(float t) { return 0.3f + 1.1f * t; }
+    static float warpAmp(float t) { return 0.008f + 0.07f * t; }
+    static float swayAmp(float t) { return 0.1f * t * std::sqrt(t); }
+
+    void centre(float t, float& cx, float& cz) const {
+        const float lean = kLean * t * t;
+        cx = 0.5f + lean * leanX_ + kCurl * t * std::sin(7.0f * t + curlPhaseA_);
+        cz = 0.5f + lean * leanZ_ + kCurl * t * std::cos(5.5f * t + curlPhaseB_);
+    }
+
+    GradientNoise noise_;
+    EdgeWindow window_;
+    float leanX_ = 1.0f, leanZ_ = 0.0f;
+    float curlPhaseA_ = 0.0f, curlPhaseB_ = 0.0f;
+    Vec3 rise_;
+};
+
+// Smoke bursting out of a manhole: a low, wide, billowing puff over the hole whose size grows
+// with frame / frames, fed by a narrow column above the hole.
+class ManholeField {
+public:
+    ManholeField(uint64_t seed, int frame, int frames, int res)
+        : noise_(seed), window_(res, false) {
+        const float f = static_cast<float>(frame);
+        progress_ = f / static_cast<float>(frames);
+        const float growth = std::pow(progress_, 0.6f);
+        radius_ = 0.06f + 0.3f * growth;
+        height_ = 0.04f + 0.26f * std::pow(progress_, 0.7f);
+        // Shrinking the noise frequency as the puff grows makes its billows expand with it
+        // instead of the puff sliding over a fixed noise pattern.
+        noiseScale_ = 6.0f / (0.45f + 0.55f * growth);
+        drift_ = Vec3(0.02f * f, -0.05f * f, 0.012f * f);
+        warpAmp_ = 0.01f + 0.18f * radius_;
+    }
+
+    float density(const Vec3& p) const {
+        const Vec3 q = (p - kSource) * noiseScale_ + drift_;
+        const Vec3 pw = p + noise_.fbm3(q, 3) * warpAmp_;
+        const Vec3 rel = pw - kSource;
+
+        const float horiz2 = rel.x() * rel.x() + rel.z() * rel.z();
+        const float d =
+            std::sqrt(horiz2 / (radius_ * radius_) + rel.y() * rel.y() / (height_ * height_));
+        const float n = noise_.billow(q * 1.7f + Vec3(5.3f, 2.9f, 8.1f), 5);
+        const float puff = 1.0f - d + kTurbulence * n;
+
+        // The column ends smoothly a little above the puff's nominal height.
+        const float columnUp = rel.y() / (kColumnTop * height_);
+        const float column =
+            std::min(1.0f - std::sqrt(horiz2) / kHoleRadius, 1.0f - columnUp) + kColumnNoise * n;
+
+        const float shape = std::max(puff, column);
+        if (shape <= 0.0f) return 0.0f;
+
+        float dens = smoothstep(0.0f, 0.35f, shape);
+        // Milder sheet carving than the plume's: enough to break up the puff's interior.
+        const float m = noise_.fbm(q * 2.6f + Vec3(8.3f, 1.1f, 6.2f), 4);
+        dens *= lerp(1.0f, smoothstep(0.1f, 1.0f, 1.0f - 2.2f * std::abs(m)), 0.45f);
+        // Denser low down where the hole feeds it; thinner overall as the same smoke spreads.
+        dens *= 1.0f - 0.4f * clamp01(rel.y() / height_);
+        dens *= 1.0f - 0.3f * progress_;
+        return dens * window_(p);
+    }
+
+    float rowRadius(float y) const {
+        const float warp = kNoiseBound * warpAmp_;
+        const float puffReach = 1.0f + kTurbulence * kBillowBound;
+        const float columnReach = 1.0f + kColumnNoise * kBillowBound;
+        const float maxHeight = std::max(height_ * puffReach, kColumnTop * height_ * columnReach);
+        if (y - warp > maxHeight) return -1.0f;
+        return std::max(radius_ * puffReach, kHoleRadius * columnReach) + warp * kSqrt2;
+    }
+
+private:
+    static constexpr float kHoleRadius = 0.05f;
+    static constexpr float kTurbulence = 0.45f;
+    static constexpr float kColumnTop = 0.85f;
+    static constexpr float kColumnNoise = 0.2f;
+    static constexpr float kBillowBound = 2.0f * kNoiseBound - 1.0f;
+    inline static const Vec3 kSource{0.5f, 0.0f, 0.5f};
+
+    GradientNoise noise_;
+    EdgeWindow window_;
+    float progress_ = 1.0f;
+    float radius_ = 0.0f, height_ = 0.0f;
+    float noiseScale_ = 1.0f;
+    float warpAmp_ = 0.0f;
+    Vec3 drift_;
+};
+
+struct Options {
+    std::string out;
+    std::string kind = "plume";
+    int res = 64;
+    int frame = 1;
+    int frames = 24;
+    uint64_t seed = 7;
+};
+
+void printUsage(std::FILE* to) {
+    std::fprintf(to, "usage: make_smoke --out FILE [--kind plume|manhole] [--res N (default 64)]\n"
+                     "                  [--frame F (default 1)] [--frames T (default 24)]\n"
+                     "                  [--seed S (default 7)]\n");
+}
+
+template <typename T> bool parseNumber(std::string_view text, T& value) {
+    const char* end = text.data() + text.size();
+    const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+    return ec == std::errc() && ptr == end && !text.empty();
+}
+
+// Returns the exit code to stop with, or nothing to carry on.
+std::optional<int> parseArgs(int argc, char** argv, Options& opts) {
+    auto fail = [](const std::string& msg) {
+        std::fprintf(stderr, "make_smoke: %s\n", msg.c_str());
+        printUsage(stderr);
+        return std::optional<int>(kExitBadArgs);
+    };
+    for (int i = 1; i < argc; ++i) {
+        const std::string_view arg = argv[i];
+        if (arg == "--help" || arg == "-h") {
+            printUsage(stdout);
+            return 0;
+        }
+        if (arg != "--out" && arg != "--kind" && arg != "--res" && arg != "--frame" &&
+            arg != "--frames" && arg != "--seed")
+            return fail("unknown argument '" + std::string(arg) + "'");
+        // A value that looks like an option means the real value was left out.
+        if (i + 1 >= argc || std::string_view(argv[i + 1]).starts_with("--"))
+            return fail(std::string(arg) + " needs a value");
+        const std::string_view value = argv[++i];
+        const std::string shown = "'" + std::string(value) + "'";
+
+        if (arg == "--out") {
+            if (value.empty()) return fail("--out needs a non-empty file name");
+            opts.out = value;
+        } else if (arg == "--kind") {
+            if (value != "plume" && value != "manhole")
+                return fail("--kind must be plume or manhole, got " + shown);
+            opts.kind = value;
+        } else if (arg == "--res") {
+            if (!parseNumber(value, opts.res) || opts.res < 8 || opts.res > 1024)
+                return fail("--res must be an integer in [8, 1024], got " + shown);
+        } else if (arg == "--frame") {
+            if (!parseNumber(value, opts.frame) || opts.frame < 1)
+                return fail("--frame must be an integer >= 1, got " + shown);
+        } else if (arg == "--frames") {
+            if (!parseNumber(value, opts.frames) || opts.frames < 1)
+                return fail("--frames must be an integer >= 1, got " + shown);
+        } else {
+            if (!parseNumber(value, opts.seed))
+                return fail("--seed must be a non-negative integer, got " + shown);
+        }
+    }
+    if (opts.out.empty()) return fail("--out is required");
+    if (opts.frame > opts.frames)
+        return fail("--frame " + std::to_string(opts.frame) + " is past --frames " +
+                    std::to_string(opts.frames));
+    return std::nullopt;
+}
+
+template <typename Field>
+void fillGrid(const Field& field, int res, openvdb::FloatGrid& grid, float& maxDensity) {
+    auto acc = grid.getAccessor();
+    const float inv = 1.0f / static_cast<float>(res);
+    for (int j = 0; j < res; ++j) {
+        const float y = (static_cast<float>(j) + 0.5f) * inv;
+        const float r = field.rowRadius(y);
+        if (r < 0.0f) continue;
+        const float r2 = r * r;
+        for (int k = 0; k < res; ++k) {
+            const float z = (static_cast<float>(k) + 0.5f) * inv;
+            const float dz = z - 0.5f;
+            if (dz * dz > r2) continue;
+            for (int i = 0; i < res; ++i) {
+                const float x = (static_cast<float>(i) + 0.5f) * inv;
+                const float dx = x - 0.5f;
+                if (dx * dx + dz * dz > r2) continue;
+                const float v = field.density(Vec3(x, y, z));
+                // Only meaningful density is stored, so the tree stays sparse.
+                if (v > 1e-4f) {
+                    acc.setValue(openvdb::Coord(i, j, k), v);
+                    maxDensity = std::max(maxDensity, v);
+                }
+            }
+        }
+    }
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    Options opts;
+    if (const auto code = parseArgs(argc, argv, opts)) return *code;
+
+    const auto start = std::chrono::steady_clock::now();
+    openvdb::initialize();
+
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setName("density");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    // OpenVDB places voxel (i,j,k)'s value at index point (i,j,k); shifting by half a voxel puts
+    // it at (i+0.5)/res, where it was sampled, so the voxels tile [0,1]^3 exactly.
+    auto transform = openvdb::math::Transform::createLinearTransform(1.0 / opts.res);
+    transform->postTranslate(openvdb::Vec3d(0.5 / opts.res));
+    grid->setTransform(transform);
+    grid->insertMeta("umbra_kind", openvdb::StringMetadata(opts.kind));
+    grid->insertMeta("umbra_frame", openvdb::Int32Metadata(opts.frame));
+    grid->insertMeta("umbra_frames", openvdb::Int32Metadata(opts.frames));
+    grid->insertMeta("umbra_seed", openvdb::Int64Metadata(static_cast<int64_t>(opts.seed)));
+
+    float maxDensity = 0.0f;
+    if (opts.kind == "plume")
+        fillGrid(PlumeField(opts.seed, opts.frame, opts.res), opts.res, *grid, maxDensity);
+    else
+        fillGrid(ManholeField(opts.seed, opts.frame, opts.frames, opts.res), opts.res, *grid,
+                 maxDensity);
+
+    // Writing beside the target and renaming means a reader sees the old file or the whole new
+    // one, never a partial write.
+    const std::string tmp = opts.out + ".tmp";
+    try {
+        openvdb::io::File file(tmp);
+        file.write(openvdb::GridCPtrVec{grid});
+        file.close();
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "make_smoke: cannot write %s: %s\n", tmp.c_str(), e.what());
+        std::remove(tmp.c_str());
+        return kExitFailure;
+    }
+    if (std::rename(tmp.c_str(), opts.out.c_str()) != 0) {
+        std::perror(("make_smoke: cannot rename " + tmp + " to " + opts.out).c_str());
+        std::remove(tmp.c_str());
+        return kExitFailure;
+    }
+
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("make_smoke: wrote %s grid 'density' to %s (res %d, frame %d/%d, seed %llu): "
+                "%llu voxels, max density %.4f, %.2f s\n",
+                opts.kind.c_str(), opts.out.c_str(), opts.res, opts.frame, opts.frames,
+                static_cast<unsigned long long>(opts.seed),
+                static_cast<unsigned long long>(grid->activeVoxelCount()), maxDensity, seconds);
+    return 0;
+}

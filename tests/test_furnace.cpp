@@ -1,0 +1,62 @@
+// White furnace tests: in a uniform environment of radiance 1, a non-absorbing object (surface or
+// medium) must look exactly like the environment. Any error in BSDF/phase sampling weights, MIS
+// or next-event estimation shows up as a deviation from 1.
+#include <gtest/gtest.h>
+
+#include "tests/test_support.h"
+
+namespace umbra::test {
+namespace {
+
+std::string furnace_scene(const std::string& object) {
+    return R"({
+      "render": {"resolution": [32, 32], "spp": 16, "max_depth": 256, "seed": 3},
+      "camera": {"eye": [0, 0, 4], "target": [0, 0, 0], "fov": 30},
+      "objects": [)" +
+           object + R"(],
+      "lights": [{"type": "environment", "radiance": 1}]
+    })";
+}
+
+void expect_unit_image(const Image& img) {
+    std::vector<double> v;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+            for (int c = 0; c < 3; ++c) v.push_back(img.at(x, y, c));
+    const MeanError m = mean_error(v);
+    // Pixels are independent, so the mean over them has this standard error.
+    EXPECT_NEAR(m.mean, 1.0, 4 * m.stderr_ + 1e-4) << "stderr " << m.stderr_;
+    EXPECT_LT(m.stderr_, 0.02);
+}
+
+TEST(Furnace, DiffuseSphereAlbedoOne) {
+    auto scene = scene_from_json(furnace_scene(
+        R"({"name": "ball", "shape": {"type": "sphere", "radius": 1}, "material": {"type": "diffuse", "albedo": 1}})"));
+    expect_unit_image(render_image(*scene));
+}
+
+TEST(Furnace, HomogeneousMediumAlbedoOne) {
+    auto scene = scene_from_json(furnace_scene(
+        R"({"name": "fog", "medium": {"type": "homogeneous", "density": 2, "albedo": 1, "g": 0.5}})"));
+    expect_unit_image(render_image(*scene));
+}
+
+TEST(Furnace, RoughConductorWhite) {
+    // A white rough conductor loses energy only to missing multiple scattering between
+    // microfacets; at low roughness that loss is tiny, so the image stays close to 1.
+    auto scene = scene_from_json(furnace_scene(
+        R"({"name": "ball", "shape": {"type": "sphere"}, "material": {"type": "conductor", "albedo": 1, "roughness": 0.2}})"));
+    const Image img = render_image(*scene);
+    double s = 0;
+    for (int i = 0; i < img.width * img.height; ++i) s += img.data[4 * i];
+    EXPECT_NEAR(s / (img.width * img.height), 1.0, 0.02);
+}
+
+TEST(Furnace, GlassSphere) {
+    auto scene = scene_from_json(furnace_scene(
+        R"({"name": "ball", "shape": {"type": "sphere"}, "material": {"type": "glass", "ior": 1.5}})"));
+    expect_unit_image(render_image(*scene));
+}
+
+} // namespace
+} // namespace umbra::test

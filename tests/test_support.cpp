@@ -1,0 +1,67 @@
+#include "tests/test_support.h"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "core/render/render_frame.h"
+#include "core/scene/scene_loader.h"
+
+namespace umbra::test {
+
+std::string make_temp_dir(const std::string& tag) {
+    static std::atomic<int> counter{0};
+    const auto p =
+        std::filesystem::temp_directory_path() /
+        ("umbra-test-" + tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    std::filesystem::remove_all(p);
+    std::filesystem::create_directories(p);
+    return p.string();
+}
+
+std::string write_file(const std::string& dir, const std::string& name, const std::string& text) {
+    const std::string path = (std::filesystem::path(dir) / name).string();
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+}
+
+std::unique_ptr<Scene> scene_from_json(const std::string& json, const std::string& dir) {
+    return load_scene_from_string(json, "test.json", dir);
+}
+
+Image render_image(const Scene& scene, int threads, int tile) {
+    FrameOptions fo;
+    fo.threads = threads;
+    fo.tile_size = tile;
+    return render_frame(scene, fo).resolve(main_channel_names());
+}
+
+MeanError mean_error(const std::vector<double>& v) {
+    MeanError r;
+    r.n = v.size();
+    if (v.empty()) return r;
+    double s = 0;
+    for (double x : v) s += x;
+    r.mean = s / double(v.size());
+    double ss = 0;
+    for (double x : v) ss += (x - r.mean) * (x - r.mean);
+    const double var = v.size() > 1 ? ss / double(v.size() - 1) : 0;
+    r.stderr_ = std::sqrt(var / double(v.size()));
+    return r;
+}
+
+int run_command(const std::string& cmd, std::string* output) {
+    FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+    if (!p) return -1;
+    char buf[4096];
+    size_t n;
+    output->clear();
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) output->append(buf, n);
+    const int status = ::pclose(p);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+} // namespace umbra::test

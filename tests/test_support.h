@@ -1,0 +1,28 @@
+#pragma once
+// Shared helpers for the tests: temporary folders, scenes from JSON text, renders, statistics.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/film/frame_buffer.h"
+#include "core/scene/scene.h"
+
+namespace umbra::test {
+
+// A fresh folder under the system temp dir, unique per call.
+std::string make_temp_dir(const std::string& tag);
+std::string write_file(const std::string& dir, const std::string& name, const std::string& text);
+std::unique_ptr<Scene> scene_from_json(const std::string& json, const std::string& dir = ".");
+Image render_image(const Scene& scene, int threads = 2, int tile = 16);
+
+// Mean and standard error of a set of independent values.
+struct MeanError {
+    double mean = 0, stderr_ = 0;
+    size_t n = 0;
+};
+MeanError mean_error(const std::vector<double>& v);
+
+// Runs a shell command, returning its exit status; stdout+stderr go to `output`.
+int run_command(const std::string& cmd, std::string* output);
+
+} // namespace umbra::test

@@ -1,0 +1,184 @@
+// Transmittance against Beer-Lambert, and the two estimators (delta tracking for free flights,
+// ratio tracking for shadow rays) against each other, on homogeneous and OpenVDB media.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <openvdb/openvdb.h>
+
+#include "core/media/homogeneous_medium.h"
+#include "core/media/tracking.h"
+#include "core/media/vdb_medium.h"
+#include "core/sampling/rng.h"
+#include "tests/test_support.h"
+
+namespace umbra::test {
+namespace {
+
+// Fraction of delta-tracked free flights that escape the segment, with its binomial error.
+MeanError escape_fraction(const MediumSet& ms, const Ray& ray, float tmax, int n, uint64_t seed) {
+    Pcg32 rng(seed, 1);
+    TrackingStats ts;
+    std::vector<double> v;
+    v.reserve(n);
+    for (int i = 0; i < n; ++i) v.push_back(ms.delta_track(ray, tmax, 0, rng, ts).collided ? 0 : 1);
+    return mean_error(v);
+}
+
+MeanError ratio_estimate(const MediumSet& ms, int m, const Ray& ray, float tmax, int n,
+                         uint64_t seed) {
+    Pcg32 rng(seed, 2);
+    TrackingStats ts;
+    std::vector<double> v;
+    v.reserve(n);
+    for (int i = 0; i < n; ++i) v.push_back(ms.transmittance(m, ray, tmax, rng, ts));
+    return mean_error(v);
+}
+
+TEST(Transmittance, HomogeneousSlabMatchesBeerLambert) {
+    // Slab of thickness 0.6 along x (box scaled to [-0.3, 0.3] in x), sigma_t = 2.5.
+    const HomogeneousBoxMedium slab(2.5f, Transform::scale({0.3f, 5, 5}));
+    const MediumSet ms({&slab});
+    const Ray ray{{-2, 0.1f, 0.2f}, {1, 0, 0}};
+    const double expected = std::exp(-2.5 * 0.6);
+    Pcg32 rng(1, 1);
+    TrackingStats ts;
+    EXPECT_NEAR(ms.transmittance(0, ray, 10, rng, ts), expected, 1e-5);
+    const MeanError e = escape_fraction(ms, ray, 10, 200000, 11);
+    EXPECT_NEAR(e.mean, expected, 4 * e.stderr_);
+    // Oblique ray: path length 0.6 / cos.
+    const Vec3 d = normalize(Vec3(1, 0.5f, 0));
+    const Ray oblique{{-2, -0.5f, 0}, d};
+    const double exp2 = std::exp(-2.5 * 0.6 / d.x);
+    const MeanError e2 = escape_fraction(ms, oblique, 10, 200000, 12);
+    EXPECT_NEAR(e2.mean, exp2, 4 * e2.stderr_);
+    // A segment ending inside the slab sees only part of it.
+    EXPECT_NEAR(ms.transmittance(0, ray, 2.0f, rng, ts), std::exp(-2.5 * 0.3), 1e-5);
+}
+
+std::string write_vdb(const std::string& dir, const std::string& name,
+                      openvdb::FloatGrid::Ptr grid) {
+    openvdb::initialize();
+    grid->setName("density");
+    const std::string path = dir + "/" + name;
+    openvdb::io::File f(path);
+    f.write({grid});
+    f.close();
+    return path;
+}
+
+TEST(Transmittance, ConstantVdbBoxMatchesBeerLambert) {
+    openvdb::initialize();
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(1.0 / 32));
+    auto acc = grid->getAccessor();
+    for (int z = 0; z < 32; ++z)
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 32; ++x) acc.setValue({x, y, z}, 1.0f);
+    const std::string dir = make_temp_dir("vdb");
+    const std::string path = write_vdb(dir, "box.vdb", grid);
+    const VdbMedium vdb(path, "density", 2.0f, Transform());
+    const MediumSet ms({&vdb});
+    // Along x through voxel centres (index y = z = 16): trilinear density is 1 on [0, 31] and
+    // ramps linearly over one voxel at each end, so the optical depth is 2 * 32/32 = 2.
+    const Ray ray{{-1, 0.5f, 0.5f}, {1, 0, 0}};
+    const double expected = std::exp(-2.0);
+    const MeanError r = ratio_estimate(ms, 0, ray, 10, 100000, 21);
+    EXPECT_NEAR(r.mean, expected, 4 * r.stderr_ + 1e-6);
+    const MeanError e = escape_fraction(ms, ray, 10, 100000, 22);
+    EXPECT_NEAR(e.mean, expected, 4 * e.stderr_);
+    EXPECT_EQ(vdb.active_voxels(), 32u * 32u * 32u);
+}
+
+// A heterogeneous grid: smooth blobs with a sharp spike, so majorants matter.
+openvdb::FloatGrid::Ptr noise_grid() {
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(1.0 / 48));
+    auto acc = grid->getAccessor();
+    Pcg32 rng(5, 5);
+    for (int z = 0; z < 48; ++z)
+        for (int y = 0; y < 48; ++y)
+            for (int x = 0; x < 48; ++x) {
+                const float fx = x / 48.0f, fy = y / 48.0f, fz = z / 48.0f;
+                float d = 0.5f + 0.5f * std::sin(9 * fx) * std::cos(7 * fy + 2 * fz);
+                d *= std::exp(-8 * ((fx - 0.5f) * (fx - 0.5f) + (fz - 0.5f) * (fz - 0.5f)));
+                if (x == 30 && y == 20 && z == 24) d = 6; // a spike in one leaf
+                if (d > 1e-3f) acc.setValue({x, y, z}, d * (0.8f + 0.4f * rng.uniform()));
+            }
+    return grid;
+}
+
+TEST(Transmittance, VdbMajorantsBoundDensity) {
+    const std::string dir = make_temp_dir("vdbmaj");
+    const VdbMedium vdb(write_vdb(dir, "noise.vdb", noise_grid()), "density", 3.0f,
+                        Transform::rotate(30, {0, 1, 1}) * Transform::translate({0.2f, 0, 0}));
+    Pcg32 rng(9, 9);
+    std::vector<MajorantSegment> segs;
+    int checked = 0, below_global = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const Vec3 o(rng.uniform() * 3 - 1.5f, rng.uniform() * 3 - 1.5f, -2);
+        const Vec3 target(rng.uniform() * 1.6f - 0.6f, rng.uniform() * 1.6f - 0.6f, rng.uniform());
+        const Ray ray{o, normalize(target - o)};
+        segs.clear();
+        vdb.majorants(ray, 0, 10, segs);
+        for (size_t s = 0; s < segs.size(); ++s) {
+            ASSERT_LT(segs[s].t0, segs[s].t1);
+            if (s) {
+                ASSERT_LE(segs[s - 1].t1, segs[s].t0 + 1e-5f);
+            }
+            for (int k = 0; k < 8; ++k) {
+                const float t = segs[s].t0 + (segs[s].t1 - segs[s].t0) * rng.uniform();
+                ASSERT_LE(vdb.sigma_t(ray.at(t)), segs[s].sigma_major * (1 + 1e-5f))
+                    << "ray " << i << " segment " << s;
+                ++checked;
+            }
+            if (segs[s].sigma_major < 3.0f * vdb.max_density() * 0.5f) ++below_global;
+        }
+        // Outside every segment the density must be zero.
+        for (int k = 0; k < 8; ++k) {
+            const float t = 10 * rng.uniform();
+            bool inside = false;
+            for (const auto& s : segs) inside |= t >= s.t0 && t <= s.t1;
+            if (!inside) {
+                ASSERT_EQ(vdb.sigma_t(ray.at(t)), 0.0f);
+            }
+        }
+    }
+    EXPECT_GT(checked, 1000);
+    // The hierarchy is useful: most segments are well below the global maximum.
+    EXPECT_GT(below_global, checked / 16);
+}
+
+TEST(Transmittance, RatioTrackingAgreesWithDeltaTracking) {
+    const std::string dir = make_temp_dir("vdbagree");
+    const VdbMedium vdb(write_vdb(dir, "noise.vdb", noise_grid()), "density", 4.0f, Transform());
+    const MediumSet ms({&vdb});
+    const Ray rays[] = {{{-0.5f, 0.42f, 0.5f}, {1, 0, 0}},
+                        {{0.5f, -0.5f, 0.5f}, normalize(Vec3(0.1f, 1, 0.05f))},
+                        {{-0.2f, 0.625f, -0.3f}, normalize(Vec3(1, 0.2f, 1))}};
+    for (const Ray& ray : rays) {
+        const MeanError r = ratio_estimate(ms, 0, ray, 10, 60000, 31);
+        const MeanError e = escape_fraction(ms, ray, 10, 60000, 32);
+        const double tol = 4 * std::sqrt(r.stderr_ * r.stderr_ + e.stderr_ * e.stderr_);
+        EXPECT_NEAR(r.mean, e.mean, tol);
+        EXPECT_GT(e.mean, 0.02);
+        EXPECT_LT(e.mean, 0.98);
+        // Ratio tracking is the lower-variance estimator.
+        EXPECT_LT(r.stderr_, e.stderr_);
+    }
+}
+
+TEST(Transmittance, OverlappingMediaMultiply) {
+    // Two overlapping homogeneous boxes: delta tracking against the summed majorant must see
+    // the product of both transmittances.
+    const HomogeneousBoxMedium a(1.5f, Transform::scale({0.5f, 3, 3}));
+    const HomogeneousBoxMedium b(0.7f, Transform::translate({0.4f, 0, 0}) *
+                                           Transform::scale({0.5f, 3, 3}));
+    const MediumSet ms({&a, &b});
+    const Ray ray{{-2, 0, 0}, {1, 0, 0}};
+    const double expected = std::exp(-1.5 * 1.0 - 0.7 * 1.0);
+    const MeanError e = escape_fraction(ms, ray, 10, 200000, 41);
+    EXPECT_NEAR(e.mean, expected, 4 * e.stderr_);
+}
+
+} // namespace
+} // namespace umbra::test
