@@ -30,27 +30,30 @@ float filter_eval_1d(FilterType type, float x, float radius) {
 FilterSampler::FilterSampler(FilterType type, float radius)
     : radius_(radius), box_(type == FilterType::Box) {
     if (box_) return;
-    constexpr int kBins = 1024;
-    cdf_.resize(kBins + 1);
-    cdf_[0] = 0;
-    double acc = 0;
+    constexpr int kBins = 4096, kTable = 512;
+    std::vector<double> cdf(kBins + 1, 0.0);
     for (int i = 0; i < kBins; ++i) {
         const float x = -radius + (i + 0.5f) * (2 * radius / kBins);
-        acc += filter_eval_1d(type, x, radius);
-        cdf_[i + 1] = float(acc);
+        cdf[i + 1] = cdf[i] + filter_eval_1d(type, x, radius);
     }
-    for (float& c : cdf_) c = float(c / acc);
+    for (double& c : cdf) c /= cdf[kBins];
+    inverse_cdf_.resize(kTable + 1);
+    int bin = 0;
+    for (int k = 0; k <= kTable; ++k) {
+        const double u = double(k) / kTable;
+        while (bin < kBins - 1 && cdf[bin + 1] < u) ++bin;
+        const double w = cdf[bin + 1] - cdf[bin];
+        const double f = w > 0 ? std::clamp((u - cdf[bin]) / w, 0.0, 1.0) : 0.5;
+        inverse_cdf_[k] = float(-radius + (bin + f) * (2 * radius / kBins));
+    }
 }
 
 float FilterSampler::sample_1d(float u) const {
     if (box_) return (2 * u - 1) * radius_;
-    const auto it = std::upper_bound(cdf_.begin(), cdf_.end(), u);
-    const size_t i =
-        std::min<size_t>(std::max<std::ptrdiff_t>(0, it - cdf_.begin() - 1), cdf_.size() - 2);
-    const float w = cdf_[i + 1] - cdf_[i];
-    const float f = w > 0 ? (u - cdf_[i]) / w : 0.5f;
-    const float bins = float(cdf_.size() - 1);
-    return -radius_ + (float(i) + f) * (2 * radius_ / bins);
+    const float x = u * float(inverse_cdf_.size() - 1);
+    const size_t i = std::min(size_t(x), inverse_cdf_.size() - 2);
+    const float f = x - float(i);
+    return inverse_cdf_[i] * (1 - f) + inverse_cdf_[i + 1] * f;
 }
 
 Vec2 FilterSampler::sample(Vec2 u) const {

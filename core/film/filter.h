@@ -20,7 +20,9 @@ private:
     float sample_1d(float u) const;
     float radius_;
     bool box_;
-    std::vector<float> cdf_; // tabulated CDF of the separable 1D filter over [-radius, radius]
+    // Inverse CDF of the separable 1D filter, tabulated at evenly spaced u and interpolated:
+    // one multiply and a lerp per sample instead of a search.
+    std::vector<float> inverse_cdf_;
 };
 
 float filter_eval_1d(FilterType type, float x, float radius);

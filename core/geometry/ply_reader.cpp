@@ -136,7 +136,13 @@ struct ParseError {
 }
 
 std::string quoted(std::string_view s) {
-    return "'" + std::string(s) + "'";
+    // Built by append: GCC 12 warns (-Wrestrict, a false positive) on "'" + std::string(s).
+    std::string r;
+    r.reserve(s.size() + 2);
+    r.push_back('\'');
+    r.append(s);
+    r.push_back('\'');
+    return r;
 }
 
 bool is_blank(char c) {

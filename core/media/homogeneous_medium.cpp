@@ -14,15 +14,15 @@ HomogeneousBoxMedium::HomogeneousBoxMedium(float sigma_t, const Transform& objec
             Vec3(i & 1 ? 1.f : -1.f, i & 2 ? 1.f : -1.f, i & 4 ? 1.f : -1.f)));
 }
 
-void HomogeneousBoxMedium::majorants(const Ray& ray, float tmin, float tmax,
-                                     std::vector<MajorantSegment>& out) const {
+void HomogeneousBoxMedium::march(const Ray& ray, float tmin, float tmax,
+                                 MajorantVisitor& visitor) const {
     // The object-space ray keeps the world-space parameter t (its direction is not renormalised).
     const Ray local{world_to_object_.point(ray.o), world_to_object_.vector(ray.d)};
     Bounds3 unit;
     unit.lo = Vec3(-1.0f);
     unit.hi = Vec3(1.0f);
     float t0 = tmin, t1 = tmax;
-    if (unit.intersect(local, t0, t1) && t1 > t0 && sigma_t_ > 0) out.push_back({t0, t1, sigma_t_});
+    if (unit.intersect(local, t0, t1) && t1 > t0 && sigma_t_ > 0) visitor.visit({t0, t1, sigma_t_});
 }
 
 HomogeneousMeshMedium::HomogeneousMeshMedium(float sigma_t, TriangleMesh mesh)
@@ -33,8 +33,8 @@ HomogeneousMeshMedium::HomogeneousMeshMedium(float sigma_t, TriangleMesh mesh)
     for (const Vec3& p : mesh_->positions) bounds_.extend(p);
 }
 
-void HomogeneousMeshMedium::majorants(const Ray& ray, float tmin, float tmax,
-                                      std::vector<MajorantSegment>& out) const {
+void HomogeneousMeshMedium::march(const Ray& ray, float tmin, float tmax,
+                                  MajorantVisitor& visitor) const {
     if (sigma_t_ <= 0) return;
     float b0 = tmin, b1 = kInfinity;
     if (!bounds_.intersect(ray, b0, b1)) return;
@@ -53,7 +53,7 @@ void HomogeneousMeshMedium::majorants(const Ray& ray, float tmin, float tmax,
         const float end = i < n ? crossings[i] : kInfinity;
         if (inside) {
             const float a = std::max(start, tmin), b = std::min(end, tmax);
-            if (b > a) out.push_back({a, b, sigma_t_});
+            if (b > a && !visitor.visit({a, b, sigma_t_})) return;
         }
         if (end >= tmax) break;
         inside = !inside;

@@ -10,8 +10,7 @@ namespace umbra {
 class HomogeneousBoxMedium final : public Medium {
 public:
     HomogeneousBoxMedium(float sigma_t, const Transform& object_to_world);
-    void majorants(const Ray& ray, float tmin, float tmax,
-                   std::vector<MajorantSegment>& out) const override;
+    void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const override;
     float sigma_t(const Vec3&) const override { return sigma_t_; }
     bool homogeneous() const override { return true; }
     Bounds3 world_bounds() const override { return bounds_; }
@@ -27,8 +26,7 @@ private:
 class HomogeneousMeshMedium final : public Medium {
 public:
     HomogeneousMeshMedium(float sigma_t, TriangleMesh mesh);
-    void majorants(const Ray& ray, float tmin, float tmax,
-                   std::vector<MajorantSegment>& out) const override;
+    void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const override;
     float sigma_t(const Vec3&) const override { return sigma_t_; }
     bool homogeneous() const override { return true; }
     Bounds3 world_bounds() const override { return bounds_; }

@@ -13,13 +13,39 @@ struct MajorantSegment {
     float t0, t1, sigma_major;
 };
 
+// Receives majorant segments in increasing t; returns false to stop the march early (a free
+// flight ended, a transmittance estimate reached zero), which saves walking the rest of the ray.
+class MajorantVisitor {
+public:
+    virtual bool visit(const MajorantSegment& segment) = 0;
+
+protected:
+    ~MajorantVisitor() = default;
+};
+
+template <class F> class MajorantLambda final : public MajorantVisitor {
+public:
+    explicit MajorantLambda(F f) : f_(std::move(f)) {}
+    bool visit(const MajorantSegment& s) override { return f_(s); }
+
+private:
+    F f_;
+};
+
 class Medium {
 public:
     virtual ~Medium() = default;
-    // Appends, in increasing t and without overlaps, the segments of (tmin, tmax) where the ray is
+    // Visits, in increasing t and without overlaps, the segments of (tmin, tmax) where the ray is
     // inside the medium, each with a majorant. Segments with a zero majorant are left out.
-    virtual void majorants(const Ray& ray, float tmin, float tmax,
-                           std::vector<MajorantSegment>& out) const = 0;
+    virtual void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const = 0;
+    // All segments at once (see march).
+    void majorants(const Ray& ray, float tmin, float tmax, std::vector<MajorantSegment>& out) const {
+        MajorantLambda collect([&](const MajorantSegment& s) {
+            out.push_back(s);
+            return true;
+        });
+        march(ray, tmin, tmax, collect);
+    }
     // Extinction at a point inside the medium (world space). Thread-safe.
     virtual float sigma_t(const Vec3& p) const = 0;
     // True if sigma_t is constant wherever the medium is: transmittance is then exact.

@@ -42,37 +42,37 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmax, uint64_t ignore, 
     MediumEvent ev;
     const uint64_t active = overlapping(ray, tmax) & ~ignore;
     if (!active) return ev;
+    if ((active & (active - 1)) == 0) {
+        // One medium: track lazily along its majorants, stopping at the first real collision.
+        const int m = __builtin_ctzll(active);
+        const Medium& med = *media_[m];
+        MajorantLambda track([&](const MajorantSegment& s) {
+            float t = s.t0;
+            for (;;) {
+                t += exp_sample(rng, s.sigma_major);
+                if (t >= s.t1) return true;
+                ++stats.density_lookups;
+                if (rng.uniform() * s.sigma_major < med.sigma_t(ray.at(t))) {
+                    ev.collided = true;
+                    ev.t = t;
+                    ev.medium = m;
+                    return false;
+                }
+            }
+        });
+        med.march(ray, 0.0f, tmax, track);
+        return ev;
+    }
     auto& tagged = tl_tagged;
     tagged.clear();
-    int count = 0;
     for (size_t i = 0; i < media_.size(); ++i) {
         if (!(active >> i & 1)) continue;
         auto& segs = tl_segments;
         segs.clear();
         media_[i]->majorants(ray, 0.0f, tmax, segs);
-        if (!segs.empty()) ++count;
         for (const auto& s : segs) tagged.push_back({s.t0, s.t1, s.sigma_major, int(i)});
     }
     if (tagged.empty()) return ev;
-
-    if (count == 1) {
-        // One medium: walk its segments directly.
-        for (const TaggedSegment& s : tagged) {
-            float t = s.t0;
-            for (;;) {
-                t += exp_sample(rng, s.sigma_major);
-                if (t >= s.t1) break;
-                ++stats.density_lookups;
-                if (rng.uniform() * s.sigma_major < media_[s.medium]->sigma_t(ray.at(t))) {
-                    ev.collided = true;
-                    ev.t = t;
-                    ev.medium = s.medium;
-                    return ev;
-                }
-            }
-        }
-        return ev;
-    }
 
     // Several media: split the ray at every segment end; within each piece the combined
     // majorant is the sum of the segments covering it.
@@ -115,31 +115,35 @@ float MediumSet::transmittance(int m, const Ray& ray, float tmax, Pcg32& rng,
                                TrackingStats& stats) const {
     float t0 = 0, t1 = tmax;
     if (!bounds_[m].intersect(ray, t0, t1)) return 1.0f;
-    auto& segs = tl_segments;
-    segs.clear();
-    media_[m]->majorants(ray, 0.0f, tmax, segs);
-    if (segs.empty()) return 1.0f;
     const Medium& med = *media_[m];
     if (med.homogeneous()) {
         double tau = 0;
-        for (const auto& s : segs) tau += double(s.t1 - s.t0) * s.sigma_major;
+        MajorantLambda sum([&](const MajorantSegment& s) {
+            tau += double(s.t1 - s.t0) * s.sigma_major;
+            return true;
+        });
+        med.march(ray, 0.0f, tmax, sum);
         return float(std::exp(-tau));
     }
     float tr = 1;
-    for (const auto& s : segs) {
+    MajorantLambda ratio([&](const MajorantSegment& s) {
         float t = s.t0;
         for (;;) {
             t += exp_sample(rng, s.sigma_major);
-            if (t >= s.t1) break;
+            if (t >= s.t1) return true;
             ++stats.density_lookups;
             tr *= 1 - med.sigma_t(ray.at(t)) / s.sigma_major;
             // Russian roulette on faint estimates keeps the cost bounded; unbiased.
             if (tr < 0.1f) {
-                if (rng.uniform() < 0.5f) return 0.0f;
+                if (rng.uniform() < 0.5f) {
+                    tr = 0;
+                    return false;
+                }
                 tr *= 2;
             }
         }
-    }
+    });
+    med.march(ray, 0.0f, tmax, ratio);
     return std::max(tr, 0.0f);
 }
 

@@ -1,7 +1,9 @@
 #include "core/media/vdb_medium.h"
 
 #include <cmath>
+#include <atomic>
 #include <mutex>
+#include <optional>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
@@ -10,7 +12,7 @@
 namespace umbra {
 namespace {
 
-constexpr int kBlockLog2 = 3; // majorant cells are OpenVDB leaf nodes: 8^3 voxels
+constexpr int kBlockLog2 = 2; // majorant cells: 4^3 voxels, finer than OpenVDB leaf nodes
 constexpr int kBlock = 1 << kBlockLog2;
 
 void init_openvdb_once() {
@@ -18,10 +20,13 @@ void init_openvdb_once() {
     std::call_once(once, [] { openvdb::initialize(); });
 }
 
+std::atomic<uint64_t> g_next_serial{1};
+
 } // namespace
 
 struct VdbMedium::Impl {
     openvdb::FloatGrid::Ptr grid;
+    uint64_t serial = 0; // unique per loaded grid, for per-thread accessor caches
     float scale = 1;
     Transform index_to_world, world_to_index;
     Bounds3 world_bounds;
@@ -60,13 +65,15 @@ void VdbMedium::Impl::build_majorants() {
         return &raw[(size_t(c.z()) * dims[1] + c.y()) * dims[0] + c.x()];
     };
     const openvdb::FloatTree& tree = grid->tree();
-    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-        float m = 0;
-        for (auto v = leaf->cbeginValueAll(); v; ++v) m = std::max(m, *v);
-        const openvdb::Coord o = leaf->origin();
-        if (float* r = raw_at({o.x() >> kBlockLog2, o.y() >> kBlockLog2, o.z() >> kBlockLog2}))
-            *r = std::max(*r, m);
-    }
+    // Every stored voxel (active or not: interpolation reads both) raises its block's maximum.
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
+        for (auto v = leaf->cbeginValueAll(); v; ++v) {
+            const float val = *v;
+            if (val <= 0) continue;
+            const openvdb::Coord c = v.getCoord();
+            if (float* r = raw_at({c.x() >> kBlockLog2, c.y() >> kBlockLog2, c.z() >> kBlockLog2}))
+                *r = std::max(*r, val);
+        }
     // Active tiles of internal nodes cover many blocks with one value.
     for (auto it = tree.cbeginValueOn(); it; ++it) {
         if (it.isVoxelValue()) continue;
@@ -134,6 +141,7 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
         throw std::runtime_error(path + ": grid '" + grid_name +
                                  "' has a non-zero background; density must be 0 outside it");
     impl_->scale = density_scale;
+    impl_->serial = g_next_serial++;
     // Index -> grid world is affine: recover its matrix from the images of the origin and axes.
     const openvdb::Vec3d o = impl_->grid->indexToWorld(openvdb::Vec3d(0, 0, 0));
     Mat4 m;
@@ -151,25 +159,19 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
 
 VdbMedium::~VdbMedium() = default;
 
-void VdbMedium::majorants(const Ray& ray, float tmin, float tmax,
-                          std::vector<MajorantSegment>& out) const {
-    const Impl& im = *impl_;
-    if (im.cell_max.empty()) return;
-    // March in block units: p(t) = o + t d with the same t as the world-space ray.
-    const Vec3 o = im.world_to_index.point(ray.o) / float(kBlock) -
-                   Vec3(float(im.block_lo.x()), float(im.block_lo.y()), float(im.block_lo.z()));
-    const Vec3 d = im.world_to_index.vector(ray.d) / float(kBlock);
-    Bounds3 grid_box;
-    grid_box.lo = Vec3(0.0f);
-    grid_box.hi = Vec3(float(im.dims[0]), float(im.dims[1]), float(im.dims[2]));
-    float t0 = tmin, t1 = tmax;
-    if (!grid_box.intersect({o, d}, t0, t1) || t1 <= t0) return;
-    // Amanatides-Woo traversal of the cells the ray crosses.
+namespace {
+
+// Amanatides-Woo traversal of the unit cells [lo, hi) crossed by o + t d for t in [t0, t1];
+// visit(cell, t_enter, t_exit) for each, in order, until it returns false.
+template <class Visit>
+void march_cells(const Vec3& o, const Vec3& d, float t0, float t1, const int lo[3], const int hi[3],
+           Visit&& visit) {
     const Vec3 p = o + d * t0;
     int cell[3], step[3];
     float next[3], delta[3];
     for (int a = 0; a < 3; ++a) {
-        cell[a] = std::clamp(int(std::floor(p[a])), 0, im.dims[a] - 1);
+        // Clamping keeps a start point that rounding put just outside in the first cell.
+        cell[a] = std::clamp(int(std::floor(p[a])), lo[a], hi[a] - 1);
         if (d[a] > 0) {
             step[a] = 1;
             delta[a] = 1 / d[a];
@@ -189,25 +191,69 @@ void VdbMedium::majorants(const Ray& ray, float tmin, float tmax,
         const int axis =
             next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
         const float t_exit = std::min(next[axis], t1);
-        const float maj = im.cell(cell[0], cell[1], cell[2]);
-        if (maj > 0 && t_exit > t) {
-            // Merge with the previous segment when contiguous with the same bound.
-            if (!out.empty() && out.back().t1 == t && out.back().sigma_major == maj)
-                out.back().t1 = t_exit;
-            else
-                out.push_back({t, t_exit, maj});
-        }
+        if (t_exit > t && !visit(cell, t, t_exit)) return;
         t = t_exit;
         cell[axis] += step[axis];
         next[axis] += delta[axis];
-        if (cell[axis] < 0 || cell[axis] >= im.dims[axis]) break;
+        if (cell[axis] < lo[axis] || cell[axis] >= hi[axis]) break;
     }
 }
 
+} // namespace
+
+void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const {
+    const Impl& im = *impl_;
+    if (im.cell_max.empty()) return;
+    // Work in fine-cell units: p(t) = o + t d with the same t as the world-space ray.
+    const Vec3 o = im.world_to_index.point(ray.o) / float(kBlock) -
+                   Vec3(float(im.block_lo.x()), float(im.block_lo.y()), float(im.block_lo.z()));
+    const Vec3 d = im.world_to_index.vector(ray.d) / float(kBlock);
+    Bounds3 grid_box;
+    grid_box.lo = Vec3(0.0f);
+    grid_box.hi = Vec3(float(im.dims[0]), float(im.dims[1]), float(im.dims[2]));
+    float t0 = tmin, t1 = tmax;
+    if (!grid_box.intersect({o, d}, t0, t1) || t1 <= t0) return;
+    const int lo[3] = {0, 0, 0};
+    // Contiguous cells with the same bound are merged into one segment before visiting.
+    MajorantSegment pending{0, 0, 0};
+    bool go = true;
+    march_cells(o, d, t0, t1, lo, im.dims, [&](const int* c, float fa, float fb) {
+        const float maj = im.cell(c[0], c[1], c[2]);
+        if (pending.sigma_major > 0 && (pending.t1 != fa || pending.sigma_major != maj)) {
+            go = visitor.visit(pending);
+            pending.sigma_major = 0;
+            if (!go) return false;
+        }
+        if (maj > 0) {
+            if (pending.sigma_major > 0)
+                pending.t1 = fb;
+            else
+                pending = {fa, fb, maj};
+        }
+        return true;
+    });
+    if (go && pending.sigma_major > 0) visitor.visit(pending);
+}
+
+namespace {
+// Density lookups come in runs along a ray, mostly within one leaf node; an accessor that
+// survives between calls keeps the leaf cached. One per thread, rebuilt when the thread moves to
+// another grid. Keyed by a serial number, not the address, because a later grid may reuse it.
+struct CachedAccessor {
+    uint64_t serial = 0;
+    std::optional<openvdb::FloatGrid::ConstUnsafeAccessor> acc;
+};
+thread_local CachedAccessor tl_accessor;
+} // namespace
+
 float VdbMedium::sigma_t(const Vec3& p) const {
     const Vec3 q = impl_->world_to_index.point(p);
-    auto acc = impl_->grid->getConstUnsafeAccessor();
-    const float v = openvdb::tools::BoxSampler::sample(acc, openvdb::Vec3R(q.x, q.y, q.z));
+    CachedAccessor& c = tl_accessor;
+    if (c.serial != impl_->serial) {
+        c.acc.emplace(impl_->grid->getConstUnsafeAccessor());
+        c.serial = impl_->serial;
+    }
+    const float v = openvdb::tools::BoxSampler::sample(*c.acc, openvdb::Vec3R(q.x, q.y, q.z));
     return std::max(v, 0.0f) * impl_->scale;
 }
 

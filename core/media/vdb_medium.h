@@ -15,8 +15,7 @@ public:
     VdbMedium(const std::string& path, const std::string& grid_name, float density_scale,
               const Transform& object_to_world);
     ~VdbMedium() override;
-    void majorants(const Ray& ray, float tmin, float tmax,
-                   std::vector<MajorantSegment>& out) const override;
+    void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const override;
     float sigma_t(const Vec3& p) const override;
     bool homogeneous() const override { return false; }
     Bounds3 world_bounds() const override;

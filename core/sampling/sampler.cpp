@@ -54,12 +54,14 @@ Sampler::Sampler(const SampleKey& key) : index_(key.index) {
 }
 
 float Sampler::get1d() {
+    if (dimension_ >= kSobolDimensions) return rng_.uniform();
     const uint64_t h = hash_combine(pixel_hash_, dimension_++);
     const uint32_t i = owen_scramble(index_, static_cast<uint32_t>(h));
     return to_unit(owen_scramble(sobol0(i), static_cast<uint32_t>(h >> 32)));
 }
 
 Vec2 Sampler::get2d() {
+    if (dimension_ >= kSobolDimensions) return {rng_.uniform(), rng_.uniform()};
     const uint64_t h = hash_combine(pixel_hash_, dimension_++);
     const uint64_t h2 = mix64(h);
     const uint32_t i = owen_scramble(index_, static_cast<uint32_t>(h));

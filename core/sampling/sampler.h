@@ -20,6 +20,11 @@ struct SampleKey {
 
 class Sampler {
 public:
+    // Stratification matters most for the first few bounces (camera, lens, then per bounce: light
+    // choice, light point, lobe, direction); deeper dimensions fall back to the sample's PCG
+    // stream, which is cheaper and just as good there.
+    static constexpr uint32_t kSobolDimensions = 16;
+
     explicit Sampler(const SampleKey& key);
     float get1d();
     Vec2 get2d();
