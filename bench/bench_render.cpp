@@ -7,8 +7,11 @@
 #include <cstring>
 #include <embree3/rtcore.h>
 #include <string>
+#include <openvdb/openvdb.h>
 #include <sys/resource.h>
+#include <tbb/parallel_for.h>
 
+#include "core/geometry/accel.h"
 #include "core/media/vdb_medium.h"
 #include "core/render/render_frame.h"
 #include "core/sampling/rng.h"
@@ -102,6 +105,11 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
+    // Fixed costs that do not grow with the scene (Embree's device, OpenVDB's type registry,
+    // TBB's worker threads) are paid before the baseline, so the growth measures the scene.
+    openvdb::initialize();
+    { Accel warm_up; }
+    tbb::parallel_for(0, 64, [](int) {});
     const double rss_base = current_rss_mb();
     std::unique_ptr<Scene> scene;
     try {
