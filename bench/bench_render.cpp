@@ -12,6 +12,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/geometry/accel.h"
+#include "core/io/frame_output.h"
 #include "core/media/vdb_medium.h"
 #include "core/render/render_frame.h"
 #include "core/sampling/rng.h"
@@ -129,7 +130,7 @@ int main(int argc, char** argv) {
         if (o.mesh) scene_bytes += double(o.mesh->positions.size() * 12 + o.mesh->indices.size() * 4);
     for (const auto& m : scene->media)
         if (const auto* v = dynamic_cast<const VdbMedium*>(m.get())) scene_bytes += double(v->memory_bytes());
-    const double frame_bytes = double(res) * res * kMainChannels * (8 + 4) + double(res) * res * 4;
+    const double frame_bytes = double(res) * res * scene->layer_layout.channels() * (8 + 4) + double(res) * res * 4;
     const double rss_loaded = current_rss_mb();
 
     FrameOptions fo;
@@ -138,7 +139,7 @@ int main(int argc, char** argv) {
     const auto t0 = Clock::now();
     const FrameBuffer fb = render_frame(*scene, fo);
     const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
-    const Image img = fb.resolve(main_channel_names());
+    const Image img = fb.resolve(frame_channel_names(*scene));
     const RenderStats& st = fb.stats();
     const double peak = peak_rss_mb();
     const double rays = double(st.rays + st.shadow_rays);

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "cli/progress.h"
-#include "core/io/exr_io.h"
+#include "core/io/frame_output.h"
 #include "core/io/png_io.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"
@@ -25,6 +25,9 @@ struct RenderArgs {
     long long seed = -1;
     bool quiet = false;
     bool no_preview = false;
+    std::string casters;
+    bool casters_given = false;
+    std::vector<std::string> remove, black;
 };
 
 bool parse_resolution(const std::string& s, int* w, int* h) {
@@ -53,7 +56,22 @@ std::string fmt_rate(double v) {
 int run_render(const RenderArgs& a) {
     std::unique_ptr<Scene> scene;
     try {
-        scene = load_scene(a.scene);
+        SceneEdits edits;
+        edits.remove = a.remove;
+        edits.black = a.black;
+        if (a.casters_given) {
+            edits.override_casters = true;
+            std::string cur;
+            for (char ch : a.casters + ",") {
+                if (ch == ',') {
+                    if (!cur.empty()) edits.casters.push_back(cur);
+                    cur.clear();
+                } else {
+                    cur += ch;
+                }
+            }
+        }
+        scene = load_scene(a.scene, edits);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra: error: %s\n", e.what());
         return 2;
@@ -83,9 +101,10 @@ int run_render(const RenderArgs& a) {
     const unsigned threads =
         a.threads > 0 ? unsigned(a.threads) : std::max(1u, std::thread::hardware_concurrency());
     if (!a.quiet)
-        std::fprintf(stderr, "umbra: rendering %s: %dx%d, %d spp, %u threads, %dpx tiles\n",
+        std::fprintf(stderr, "umbra: rendering %s: %dx%d, %d spp, %u threads, %dpx tiles, %d casters, %d layers\n",
                      a.scene.c_str(), scene->camera.width, scene->camera.height,
-                     scene->settings.spp, threads, a.tile);
+                     scene->settings.spp, threads, a.tile, int(scene->shadow_layers.casters.size()),
+                     scene->layer_layout.num_layers());
     Progress progress("render", a.quiet);
     FrameOptions fo;
     fo.threads = int(threads);
@@ -97,25 +116,15 @@ int run_render(const RenderArgs& a) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     progress.finish();
 
-    const Image img = fb.resolve(main_channel_names());
+    const Image img = fb.resolve(frame_channel_names(*scene));
     const RenderStats& st = fb.stats();
     const double zrp = st.samples ? 100.0 * double(st.zero_radiance_paths) / double(st.samples) : 0;
-    ExrPart part;
-    part.name = "rgba";
-    part.image = &img;
-    part.channels = {{"R", 0}, {"G", 1}, {"B", 2}, {"A", 3}};
-    char buf[64];
-    part.attributes["umbra/scene"] = a.scene;
-    part.attributes["umbra/spp"] = std::to_string(scene->settings.spp);
-    part.attributes["umbra/seed"] = std::to_string(scene->settings.seed);
-    part.attributes["umbra/max_depth"] = std::to_string(scene->settings.max_depth);
-    snprintf(buf, sizeof buf, "%.3f", secs);
-    part.attributes["umbra/render_time_seconds"] = buf;
-    snprintf(buf, sizeof buf, "%.2f", zrp);
-    part.attributes["umbra/zero_radiance_paths_percent"] = buf;
-    part.attributes["umbra/casters"] = "";
+    FrameMetadata meta;
+    meta.render_seconds = secs;
+    meta.stats = st;
+    meta.extra["umbra/scene"] = a.scene;
     try {
-        write_exr(out, {part});
+        write_frame_exr(out, *scene, img, meta);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra: error: %s\n", e.what());
         return 1;
@@ -163,6 +172,11 @@ void add_render_command(CLI::App& app) {
     cmd->add_option("--tile", args->tile, "Tile size in pixels")->check(CLI::Range(1, 16384));
     cmd->add_option("--seed", args->seed, "Sampler seed (overrides the scene)")
         ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--casters", args->casters,
+                    "Comma-separated shadow casters, replacing the scene's (\"\" = none: a standard render)")
+        ->each([args](const std::string&) { args->casters_given = true; });
+    cmd->add_option("--remove", args->remove, "Delete this object (repeatable)")->take_all();
+    cmd->add_option("--black", args->black, "Make this object purely absorbing (repeatable)")->take_all();
     cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary");
     cmd->add_flag("--no-preview", args->no_preview, "Do not write the PNG preview");
     cmd->final_callback([args] { throw CLI::RuntimeError(run_render(*args)); });

@@ -17,11 +17,13 @@ add_library(umbra_core STATIC
   scene/scene_loader.cpp
   film/filter.cpp
   film/frame_buffer.cpp
+  integrator/layer_layout.cpp
   integrator/path_tracer.cpp
   render/render_tile.cpp
   render/render_frame.cpp
   io/exr_io.cpp
   io/png_io.cpp
+  io/frame_output.cpp
 )
 target_include_directories(umbra_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(umbra_core PUBLIC cxx_std_20)

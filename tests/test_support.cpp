@@ -7,6 +7,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "core/io/frame_output.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"
 
@@ -36,7 +37,7 @@ Image render_image(const Scene& scene, int threads, int tile) {
     FrameOptions fo;
     fo.threads = threads;
     fo.tile_size = tile;
-    return render_frame(scene, fo).resolve(main_channel_names());
+    return render_frame(scene, fo).resolve(frame_channel_names(scene));
 }
 
 MeanError mean_error(const std::vector<double>& v) {

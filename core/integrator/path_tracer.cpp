@@ -15,69 +15,183 @@ Vec3 offset_origin(const Vec3& p, const Vec3& n, const Vec3& dir) {
     return p + n * (dot(n, dir) >= 0 ? eps : -eps);
 }
 
-} // namespace
+float next_t(float t) { return t * (1 + 1e-6f) + 1e-5f; }
 
-PathTracer::PathTracer(const Scene& scene) : scene_(scene) {}
+}  // namespace
 
-float PathTracer::transmittance(const Vec3& p, const Vec3& d, float dist, Pcg32& rng,
-                                RenderStats& stats) const {
+PathTracer::PathTracer(const Scene& scene)
+    : scene_(scene), num_casters_(int(scene.shadow_layers.casters.size())) {
+    for (size_t m = 0; m < scene.medium_caster.size(); ++m)
+        if (scene.medium_caster[m] >= 0) {
+            caster_media_ |= uint64_t(1) << m;
+            caster_media_of_[scene.medium_caster[m]] = uint64_t(1) << m;
+        }
+}
+
+bool PathTracer::intersect(const Ray& ray, uint32_t skipped, RenderStats& stats,
+                           SurfaceHit* hit) const {
+    float tmin = 0;
+    for (;;) {
+        ++stats.rays;
+        if (!scene_.accel->intersect(ray, tmin, kInfinity, hit)) return false;
+        const int c = scene_.objects[hit->object].caster;
+        if (c < 0 || !(skipped >> c & 1)) return true;
+        tmin = next_t(hit->t);  // a skipped caster is transparent for the rest of the path
+    }
+}
+
+void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs,
+                            Pcg32& rng, RenderStats& stats, ShadowResult* r) const {
     const Ray ray{p, d};
     const float tmax = std::isinf(dist) ? kInfinity : dist * (1 - 1e-4f);
-    ++stats.shadow_rays;
-    if (scene_.accel->occluded(ray, 0.0f, tmax)) return 0;
+    r->common = 1;
+    r->zero = 0;
+    r->num_partial = 0;
+    if (num_casters_ == 0) {
+        ++stats.shadow_rays;
+        if (scene_.accel->occluded(ray, 0.0f, tmax)) {
+            r->common = 0;
+            return;
+        }
+    } else {
+        // Walk every surface on the segment: casters may let it through or record a loss.
+        float t = 0;
+        SurfaceHit hit;
+        for (;;) {
+            ++stats.shadow_rays;
+            if (!scene_.accel->intersect(ray, t, tmax, &hit)) break;
+            const int c = scene_.objects[hit.object].caster;
+            if (c < 0 || (cs.interacted >> c & 1)) {
+                r->common = 0;
+                return;
+            }
+            if (!(cs.skipped >> c & 1)) r->zero |= 1u << c;  // a FRESH solid caster: a_c = 0
+            t = next_t(hit.t);
+        }
+    }
     const MediumSet& ms = *scene_.medium_set;
-    if (ms.size() == 0) return 1;
+    if (ms.size() == 0) return;
     const float seg = std::isinf(dist) ? 1e30f : tmax;
     const uint64_t touched = ms.overlapping(ray, seg);
-    float tr = 1;
+    if (!touched) return;
     TrackingStats ts;
-    for (size_t m = 0; m < ms.size() && tr > 0; ++m)
-        if (touched >> m & 1) tr *= ms.transmittance(int(m), ray, seg, rng, ts);
+    for (size_t m = 0; m < ms.size(); ++m) {
+        if (!(touched >> m & 1)) continue;
+        const int c = scene_.medium_caster[m];
+        if (c >= 0 && (cs.skipped >> c & 1)) continue;  // skipped: transparent
+        const bool fresh = c >= 0 && !(cs.interacted >> c & 1);
+        if (fresh && (r->zero >> c & 1)) continue;
+        const float tr = ms.transmittance(int(m), ray, seg, rng, ts);
+        if (!fresh) {
+            r->common *= tr;
+            if (r->common <= 0) break;
+        } else if (tr <= 0) {
+            r->zero |= 1u << c;
+        } else if (tr < 1) {
+            r->partial_caster[r->num_partial] = c;
+            r->partial_alpha[r->num_partial++] = tr;
+        }
+    }
     stats.density_lookups += ts.density_lookups;
-    return tr;
+}
+
+void PathTracer::distribute(const Rgb& value, uint32_t m, const ShadowResult& sr,
+                            ContributionList& out) const {
+    // Only the layers M ⊆ C ⊆ M ∪ F are non-zero: 2^|F| of them, never 2^N.
+    const int f = sr.num_partial;
+    for (uint32_t s = 0; s < (1u << f); ++s) {
+        float w = 1;
+        uint32_t mask = m;
+        for (int i = 0; i < f; ++i) {
+            if (s >> i & 1) {
+                w *= 1 - sr.partial_alpha[i];
+                mask |= 1u << sr.partial_caster[i];
+            } else {
+                w *= sr.partial_alpha[i];
+            }
+        }
+        if (w > 0) out.push_back({mask, value * w});
+    }
 }
 
 template <class F, class P>
-Rgb PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, Sampler& sampler,
-                             RenderStats& stats, const F& f, const P& pdf) const {
+void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs,
+                              const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
+                              const P& pdf, ContributionList& out) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
     const size_t n = scene_.lights.size();
     const size_t li = std::min(size_t(u_light * float(n)), n - 1);
     const Light& light = scene_.lights[li];
     LightSample ls;
-    if (!sample_light(light, p, u, &ls) || ls.pdf <= 0) return Rgb(0.0f);
+    if (!sample_light(light, p, u, &ls) || ls.pdf <= 0) return;
     const Rgb fv = f(ls.wi);
-    if (is_black(fv)) return Rgb(0.0f);
+    if (is_black(fv)) return;
     const Vec3 origin = is_black(offset_n) ? p : offset_origin(p, offset_n, ls.wi);
     const float dist = std::isinf(ls.dist) ? kInfinity : length(p + ls.wi * ls.dist - origin);
-    const float tr = transmittance(origin, ls.wi, dist, sampler.rng(), stats);
-    if (tr <= 0) return Rgb(0.0f);
+    ShadowResult sr;
+    shadow_ray(origin, ls.wi, dist, cs, sampler.rng(), stats, &sr);
+    if (sr.common <= 0) return;
     const float light_pdf = ls.pdf * light_select_pmf();
     const float w = light.is_delta() ? 1.0f : power_heuristic(light_pdf, pdf(ls.wi));
-    return fv * ls.li * (tr * w / light_pdf);
+    distribute(beta * fv * ls.li * (sr.common * w / light_pdf), cs.skipped | sr.zero, sr, out);
 }
 
-PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats) const {
+PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
+                             ContributionList& out) const {
     const RenderSettings& settings = scene_.settings;
+    const ShadowLayerSettings& layers = scene_.shadow_layers;
     const MediumSet& media = *scene_.medium_set;
+    const size_t first = out.size();
     PathResult result;
-    Rgb L(0.0f), beta(1.0f);
-    int depth = 0;        // real scattering events so far
-    bool specular = true; // last event was a delta lobe (or the camera): no MIS on emission
-    float prev_pdf = 0;   // solid-angle pdf of the direction that produced `ray`
+    Rgb beta(1.0f);
+    int depth = 0;         // real scattering events so far; skipped events do not count
+    bool specular = true;  // last event was a delta lobe (or the camera): no MIS on emission
+    float prev_pdf = 0;    // solid-angle pdf of the direction that produced `ray`
     Vec3 prev_p = ray.o;
     Pcg32& rng = sampler.rng();
     TrackingStats ts;
+    CasterState cs;
+    uint64_t ignored_media = 0;  // media of skipped casters
+
+    // Emission reached by the path (not by a shadow ray) belongs to the layer of the casters
+    // it skipped: FRESH casters were not crossed (alpha = 1) and interacted ones are out.
+    auto add_emission = [&](const Rgb& v) {
+        if (!is_black(v)) out.push_back({cs.skipped, v});
+    };
+    // A FRESH caster met on the camera path is skipped (transparent from now on) or interacted
+    // with, each with its probability; the throughput carries the inverse.
+    auto skip_caster = [&](int c) {
+        const float p = layers.skip_probability[c];
+        if (rng.uniform() < p) {
+            cs.skipped |= 1u << c;
+            ignored_media |= caster_media_of_[c];
+            beta /= p;
+            return true;
+        }
+        cs.interacted |= 1u << c;
+        beta /= 1 - p;
+        return false;
+    };
+    auto is_fresh = [&](int c) { return c >= 0 && !((cs.skipped | cs.interacted) >> c & 1); };
 
     for (;;) {
         SurfaceHit hit;
-        ++stats.rays;
-        const bool found = scene_.accel->intersect(ray, 0.0f, kInfinity, &hit);
-        const float tmax = found ? hit.t : 1e30f;
-
-        const MediumEvent ev =
-            media.size() ? media.delta_track(ray, tmax, 0, rng, ts) : MediumEvent{};
+        bool found = intersect(ray, cs.skipped, stats, &hit);
+        // Media along the segment up to the surface; a real collision in a FRESH caster medium
+        // may be skipped, turning it into a null collision, and tracking goes on from there.
+        MediumEvent ev;
+        if (media.size()) {
+            const float tmax = found ? hit.t : 1e30f;
+            float tmin = 0;
+            for (;;) {
+                ev = media.delta_track(ray, tmin, tmax, ignored_media, rng, ts);
+                if (!ev.collided) break;
+                const int c = scene_.medium_caster[ev.medium];
+                if (!is_fresh(c) || !skip_caster(c)) break;
+                tmin = ev.t;
+            }
+        }
         if (ev.collided) {
             if (depth == 0) result.alpha = 1;
             const Medium& m = media.medium(ev.medium);
@@ -86,10 +200,10 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats) cons
             if (++depth > settings.max_depth || is_black(beta)) break;
             const Vec3 wo = -ray.d;
             const float g = m.g;
-            L += beta * direct_light(
-                            p, Vec3(0.0f), sampler, stats,
-                            [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
-                            [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); });
+            direct_light(
+                p, Vec3(0.0f), cs, beta, sampler, stats,
+                [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
+                [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out);
             float pdf;
             const Vec3 wi = sample_henyey_greenstein(wo, g, sampler.get2d(), &pdf);
             // f / pdf = 1 for the phase function: beta is unchanged.
@@ -104,16 +218,21 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats) cons
                 const float w = specular ? 1.0f
                                          : power_heuristic(prev_pdf, environment_pdf(env, ray.d) *
                                                                          light_select_pmf());
-                L += beta * le * w;
+                add_emission(beta * le * w);
             }
             break;
         } else {
-            if (depth == 0) result.alpha = 1;
             const SceneObject& obj = scene_.objects[hit.object];
-            const Material& mat = scene_.materials[obj.material];
             const Vec3 p = ray.at(hit.t);
+            if (is_fresh(obj.caster) && skip_caster(obj.caster)) {
+                // Pass through: not a bounce, and MIS still refers to the last real vertex.
+                ray.o = p + ray.d * (1e-4f * std::max(1.0f, max_component(max(p, -p))));
+                continue;
+            }
+            if (depth == 0) result.alpha = 1;
+            const Material& mat = scene_.materials[obj.material];
             const Vec3 wo_world = -ray.d;
-            Vec3 n = hit.ng;
+            const Vec3 n = hit.ng;
             if (obj.area_light >= 0) {
                 const Light& light = scene_.lights[obj.area_light];
                 const Rgb le = area_light_emission(light, n, wo_world);
@@ -122,10 +241,10 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats) cons
                         specular ? 1.0f
                                  : power_heuristic(prev_pdf, area_light_pdf(light, prev_p, p, n) *
                                                                  light_select_pmf());
-                    L += beta * le * w;
+                    add_emission(beta * le * w);
                 }
             }
-            if (mat.type == MaterialType::Emission) break; // emitters absorb
+            if (mat.type == MaterialType::Emission) break;  // emitters absorb
             if (++depth > settings.max_depth) break;
             // Shading frame: the interpolated normal when the mesh has one.
             Vec3 ns = n;
@@ -139,19 +258,16 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats) cons
             const Frame frame(ns);
             const Vec3 wo = frame.to_local(wo_world);
             if (!bsdf_is_delta(mat)) {
-                L += beta *
-                     direct_light(
-                         p, n, sampler, stats,
-                         [&](const Vec3& wi) {
-                             // Reject light through the geometric surface: shading
-                             // normals must not leak light from behind.
-                             if (dot(wi, n) * dot(wo_world, n) <= 0 &&
-                                 mat.type != MaterialType::Dielectric)
-                                 return Rgb(0.0f);
-                             const Vec3 l = frame.to_local(wi);
-                             return bsdf_eval(mat, wo, l) * std::fabs(l.z);
-                         },
-                         [&](const Vec3& wi) { return bsdf_pdf(mat, wo, frame.to_local(wi)); });
+                direct_light(
+                    p, n, cs, beta, sampler, stats,
+                    [&](const Vec3& wi) {
+                        // Reject light through the geometric surface: shading normals must
+                        // not leak light from behind.
+                        if (dot(wi, n) * dot(wo_world, n) <= 0) return Rgb(0.0f);
+                        const Vec3 l = frame.to_local(wi);
+                        return bsdf_eval(mat, wo, l) * std::fabs(l.z);
+                    },
+                    [&](const Vec3& wi) { return bsdf_pdf(mat, wo, frame.to_local(wi)); }, out);
             }
             const float u_lobe = sampler.get1d();
             BsdfSample bs;
@@ -172,8 +288,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats) cons
         }
     }
     stats.density_lookups += ts.density_lookups;
-    result.radiance = L;
+    for (size_t i = first; i < out.size(); ++i)
+        if (out[i].mask == 0) result.radiance += out[i].value;
     return result;
 }
 
-} // namespace umbra
+}  // namespace umbra

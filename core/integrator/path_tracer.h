@@ -1,37 +1,60 @@
 #pragma once
-// The standard volumetric path tracer (SPEC §3): next-event estimation with multiple importance
+// The volumetric path tracer (SPEC §2-3): next-event estimation with multiple importance
 // sampling, delta tracking for the path, ratio tracking for shadow rays, Russian roulette and a
-// maximum depth counted in real scattering events.
+// maximum depth counted in real scattering events; with shadow casters, the generalised
+// shadow-layer estimator of SPEC §2 renders the main image and every shadow layer at once.
 #include "core/film/tile.h"
+#include "core/integrator/layer_contribution.h"
+#include "core/integrator/layer_layout.h"
 #include "core/sampling/sampler.h"
 #include "core/scene/scene.h"
 
 namespace umbra {
 
 struct PathResult {
-    Rgb radiance;
-    float alpha = 0; // 1 if the camera ray met a surface or a medium collision
+    Rgb radiance;     // main image only
+    float alpha = 0;  // 1 if the camera ray met a surface or a medium collision
 };
 
 class PathTracer {
 public:
     explicit PathTracer(const Scene& scene);
-    PathResult trace(Ray ray, Sampler& sampler, RenderStats& stats) const;
+    // Appends the sample's contributions to `out` (mask 0 is the main image).
+    PathResult trace(Ray ray, Sampler& sampler, RenderStats& stats, ContributionList& out) const;
 
 private:
-    // Light arriving at p from one light chosen at random, weighted against BSDF/phase sampling.
-    // `f` evaluates the scattering function (times |cos| for surfaces) for a direction, `pdf` its
-    // sampling density.
+    // Per-path caster state (SPEC §2.1), as bit masks over caster indices; FRESH is neither.
+    struct CasterState {
+        uint32_t skipped = 0, interacted = 0;
+    };
+    // What a shadow ray learnt: the factor common to every layer, and the loss factors of FRESH
+    // casters (SPEC §2.2): `zero` holds those with a_c = 0, `partial` those with 0 < a_c < 1.
+    struct ShadowResult {
+        static constexpr int kMaxPartials = 16;
+        float common = 1;
+        uint32_t zero = 0;
+        int num_partial = 0;
+        int partial_caster[kMaxPartials];
+        float partial_alpha[kMaxPartials];
+    };
+
     template <class F, class P>
-    Rgb direct_light(const Vec3& p, const Vec3& offset_n, Sampler& sampler, RenderStats& stats,
-                     const F& f, const P& pdf) const;
-    // Transmittance between p and p + d * dist: 0 if a surface is in the way, else the product of
-    // every medium's transmittance.
-    float transmittance(const Vec3& p, const Vec3& d, float dist, Pcg32& rng,
-                        RenderStats& stats) const;
+    void direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs, const Rgb& beta,
+                      Sampler& sampler, RenderStats& stats, const F& f, const P& pdf,
+                      ContributionList& out) const;
+    // Traces the shadow segment from p along d for dist (infinity: to a distant light).
+    void shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs, Pcg32& rng,
+                    RenderStats& stats, ShadowResult* r) const;
+    // Splits `value` over the layers M | s for every subset s of the partial casters (SPEC §2.3).
+    void distribute(const Rgb& value, uint32_t m, const ShadowResult& sr, ContributionList& out) const;
+    // Closest surface hit, passing through skipped solid casters.
+    bool intersect(const Ray& ray, uint32_t skipped, RenderStats& stats, SurfaceHit* hit) const;
     float light_select_pmf() const { return 1.0f / float(scene_.lights.size()); }
 
     const Scene& scene_;
+    int num_casters_;
+    uint64_t caster_media_ = 0;       // media that are casters
+    uint64_t caster_media_of_[32] = {};  // caster index -> its medium bit (0 for solids)
 };
 
-} // namespace umbra
+}  // namespace umbra

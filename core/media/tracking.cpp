@@ -37,8 +37,8 @@ uint64_t MediumSet::overlapping(const Ray& ray, float tmax) const {
     return mask;
 }
 
-MediumEvent MediumSet::delta_track(const Ray& ray, float tmax, uint64_t ignore, Pcg32& rng,
-                                   TrackingStats& stats) const {
+MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint64_t ignore,
+                                   Pcg32& rng, TrackingStats& stats) const {
     MediumEvent ev;
     const uint64_t active = overlapping(ray, tmax) & ~ignore;
     if (!active) return ev;
@@ -60,7 +60,7 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmax, uint64_t ignore, 
                 }
             }
         });
-        med.march(ray, 0.0f, tmax, track);
+        med.march(ray, tmin, tmax, track);
         return ev;
     }
     auto& tagged = tl_tagged;
@@ -69,7 +69,7 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmax, uint64_t ignore, 
         if (!(active >> i & 1)) continue;
         auto& segs = tl_segments;
         segs.clear();
-        media_[i]->majorants(ray, 0.0f, tmax, segs);
+        media_[i]->majorants(ray, tmin, tmax, segs);
         for (const auto& s : segs) tagged.push_back({s.t0, s.t1, s.sigma_major, int(i)});
     }
     if (tagged.empty()) return ev;

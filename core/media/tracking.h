@@ -25,11 +25,11 @@ public:
     size_t size() const { return media_.size(); }
     const Medium& medium(int i) const { return *media_[i]; }
 
-    // Delta tracking along (0, tmax) against the sum of the majorants of every medium the ray is
+    // Delta tracking along (tmin, tmax) against the sum of the majorants of every medium the ray is
     // in; at a tentative collision, medium m is chosen with probability sigma_t,m / majorant and
     // the rest is a null collision. Media whose bit is set in `ignore` contribute only nulls
     // (they are not even looked at). Returns the first real collision, if any.
-    MediumEvent delta_track(const Ray& ray, float tmax, uint64_t ignore, Pcg32& rng,
+    MediumEvent delta_track(const Ray& ray, float tmin, float tmax, uint64_t ignore, Pcg32& rng,
                             TrackingStats& stats) const;
 
     // Transmittance of medium m alone along (0, tmax): exact for homogeneous media, ratio

@@ -32,6 +32,12 @@ void Scene::finalize() {
         }
     }
     accel->commit();
+    for (SceneObject& o : objects) o.caster = -1;
+    for (size_t c = 0; c < shadow_layers.casters.size(); ++c)
+        objects[shadow_layers.casters[c]].caster = int(c);
+    layer_layout = LayerLayout(int(shadow_layers.casters.size()), shadow_layers.max_order);
+    medium_caster.assign(media.size(), -1);
+    for (size_t m = 0; m < media.size(); ++m) medium_caster[m] = objects[medium_object[m]].caster;
     std::vector<const Medium*> ms;
     for (const auto& m : media) ms.push_back(m.get());
     medium_set = std::make_unique<MediumSet>(std::move(ms));

@@ -7,6 +7,7 @@
 
 #include "core/camera/camera.h"
 #include "core/geometry/accel.h"
+#include "core/integrator/layer_layout.h"
 #include "core/lights/light.h"
 #include "core/materials/material.h"
 #include "core/media/medium.h"
@@ -25,6 +26,13 @@ struct RenderSettings {
     float filter_radius = 1.5f; // pixels (box: half-width)
 };
 
+// SPEC §2: which objects are shadow casters and how layers are formed.
+struct ShadowLayerSettings {
+    std::vector<int> casters;              // object indices, in caster order
+    std::vector<float> skip_probability;   // per caster, in (0, 1)
+    int max_order = 0;                     // 0: every order
+};
+
 enum class ObjectKind { Surface, Medium };
 
 struct SceneObject {
@@ -36,6 +44,7 @@ struct SceneObject {
     bool is_sphere = false;
     Sphere sphere;
     int area_light = -1; // index into Scene::lights for emissive surfaces
+    int caster = -1;     // caster index, or -1 (set by finalize)
 };
 
 struct Scene {
@@ -50,6 +59,9 @@ struct Scene {
     int environment = -1; // index into lights, or -1 (black)
     std::unique_ptr<Accel> accel;
     std::unique_ptr<MediumSet> medium_set;
+    ShadowLayerSettings shadow_layers;
+    LayerLayout layer_layout;        // from shadow_layers (set by finalize)
+    std::vector<int> medium_caster;  // media index -> caster index or -1 (set by finalize)
 
     int find_object(const std::string& name) const;
     // Builds the Embree scene, area-light tables and the medium set. Called once after loading.

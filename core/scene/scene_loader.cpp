@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <map>
 #include <sstream>
 
@@ -17,12 +18,19 @@ using nlohmann::json;
 
 class Loader {
 public:
-    Loader(const std::string& name, const std::string& base_dir) : name_(name), base_(base_dir) {}
+    Loader(const std::string& name, const std::string& base_dir, const SceneEdits& edits)
+        : name_(name), base_(base_dir), edits_(edits) {}
     std::unique_ptr<Scene> load(const json& doc);
 
 private:
     std::string name_, base_;
+    const SceneEdits& edits_;
     std::unique_ptr<Scene> scene_;
+    struct CasterRef {
+        std::string name, path;
+        float skip_probability;
+    };
+    std::vector<CasterRef> casters_;
     std::map<std::string, int> material_names_;
     std::map<std::string, std::string> used_names_; // object/light name -> JSON path
 
@@ -48,6 +56,9 @@ private:
     int material_ref(const JsonNode& n);
     void read_object(const JsonNode& n);
     void read_light(const JsonNode& n);
+    void read_shadow_layers(const JsonNode& n);
+    void apply_edits();
+    void resolve_casters();
     Transform read_transform(const JsonNode& n);
     Transform read_transform_op(const JsonNode& n);
 };
@@ -389,12 +400,92 @@ void Loader::read_light(const JsonNode& n) {
     scene_->lights.push_back(std::move(l));
 }
 
+void Loader::read_shadow_layers(const JsonNode& n) {
+    n.allow({"casters", "skip_probability", "max_order"});
+    const float p = float(n.number_or("skip_probability", 0.5, 0.01, 0.99));
+    scene_->shadow_layers.max_order = n.integer_or("max_order", 0, 0, kMaxCasters);
+    if (auto cs = n.get("casters")) {
+        cs->expect_array();
+        if (cs->size() > size_t(kMaxCasters))
+            cs->fail("at most " + std::to_string(kMaxCasters) + " casters are supported");
+        for (size_t i = 0; i < cs->size(); ++i) {
+            const JsonNode c = (*cs)[i];
+            if (c.is_string()) {
+                casters_.push_back({c.string(), c.path(), p});
+            } else {
+                c.allow({"name", "skip_probability"});
+                casters_.push_back({c.at("name").string(), c.path(),
+                                    float(c.number_or("skip_probability", p, 0.01, 0.99))});
+            }
+        }
+    }
+}
+
+void Loader::apply_edits() {
+    auto find = [&](const std::string& name, const char* option) {
+        const int i = scene_->find_object(name);
+        if (i < 0) throw SceneError(name_ + ": " + option + " " + name + ": no object of that name");
+        return i;
+    };
+    for (const std::string& name : edits_.black) {
+        SceneObject& o = scene_->objects[find(name, "--black")];
+        if (o.kind == ObjectKind::Surface) {
+            // Purely absorbing: no reflection, no emission; it still occludes.
+            Material black;
+            black.type = MaterialType::Diffuse;
+            black.albedo = Rgb(0.0f);
+            scene_->materials.push_back(black);
+            o.material = int(scene_->materials.size() - 1);
+        } else {
+            scene_->media[o.medium]->albedo = Rgb(0.0f);  // sigma_s = 0, same sigma_t
+        }
+    }
+    for (const std::string& name : edits_.remove) {
+        const int i = find(name, "--remove");
+        const SceneObject& o = scene_->objects[i];
+        if (o.kind == ObjectKind::Medium) {
+            const int m = o.medium;
+            scene_->media.erase(scene_->media.begin() + m);
+            scene_->medium_object.erase(scene_->medium_object.begin() + m);
+            for (SceneObject& other : scene_->objects)
+                if (other.medium > m) --other.medium;
+        }
+        scene_->objects.erase(scene_->objects.begin() + i);
+        for (int& mo : scene_->medium_object)
+            if (mo > i) --mo;
+    }
+    if (edits_.override_casters) {
+        casters_.clear();
+        const float p = 0.5f;
+        for (const std::string& c : edits_.casters) casters_.push_back({c, "--casters", p});
+    }
+}
+
+void Loader::resolve_casters() {
+    ShadowLayerSettings& sl = scene_->shadow_layers;
+    for (const CasterRef& c : casters_) {
+        const int i = scene_->find_object(c.name);
+        const std::string where = c.path == "--casters" ? "--casters" : c.path;
+        if (i < 0) throw SceneError(name_ + ": " + where + ": no object named '" + c.name + "'");
+        if (std::find(sl.casters.begin(), sl.casters.end(), i) != sl.casters.end())
+            throw SceneError(name_ + ": " + where + ": caster '" + c.name + "' is listed twice");
+        sl.casters.push_back(i);
+        sl.skip_probability.push_back(c.skip_probability);
+    }
+    if (sl.casters.size() > size_t(kMaxCasters))
+        throw SceneError(name_ + ": at most " + std::to_string(kMaxCasters) + " casters are supported");
+    if (sl.casters.size() > size_t(kMaxDenseCasters) && (sl.max_order == 0 || sl.max_order > 3))
+        throw SceneError(name_ + ": shadow_layers: " + std::to_string(sl.casters.size()) +
+                         " casters need shadow_layers.max_order of at most 3 (at most " +
+                         std::to_string(kMaxDenseCasters) + " casters for every layer)");
+}
+
 std::unique_ptr<Scene> Loader::load(const json& doc) {
     scene_ = std::make_unique<Scene>();
     scene_->path = name_;
     const JsonNode root(doc, "", name_);
     root.expect_object();
-    root.allow({"render", "camera", "materials", "objects", "lights", "umbra"});
+    root.allow({"render", "camera", "materials", "objects", "lights", "shadow_layers", "umbra"});
     if (auto r = root.get("render")) read_render(*r);
     read_camera(root.at("camera"));
     if (auto ms = root.get("materials")) {
@@ -412,6 +503,9 @@ std::unique_ptr<Scene> Loader::load(const json& doc) {
         ls->expect_array();
         for (size_t i = 0; i < ls->size(); ++i) read_light((*ls)[i]);
     }
+    if (auto sl = root.get("shadow_layers")) read_shadow_layers(*sl);
+    apply_edits();
+    resolve_casters();
     scene_->finalize();
     if (scene_->lights.empty())
         root.fail("the scene has no light (no emissive object, point/spot/directional or "
@@ -438,7 +532,7 @@ std::string describe_parse_error(const std::string& text, const json::parse_erro
 } // namespace
 
 std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
-                                              const std::string& base_dir) {
+                                              const std::string& base_dir, const SceneEdits& edits) {
     json doc;
     try {
         doc = json::parse(text);
@@ -451,16 +545,16 @@ std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std
         throw SceneError(
             name + ": not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
     }
-    return Loader(name, base_dir).load(doc);
+    return Loader(name, base_dir, edits).load(doc);
 }
 
-std::unique_ptr<Scene> load_scene(const std::string& path) {
+std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw SceneError(path + ": cannot open scene file");
     std::stringstream ss;
     ss << in.rdbuf();
     const std::string base = fs::path(path).parent_path().string();
-    return load_scene_from_string(ss.str(), path, base.empty() ? "." : base);
+    return load_scene_from_string(ss.str(), path, base.empty() ? "." : base, edits);
 }
 
 } // namespace umbra

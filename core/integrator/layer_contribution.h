@@ -1,0 +1,17 @@
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/math/vec3.h"
+
+namespace umbra {
+
+// One piece of radiance a path adds to the layer of caster set `mask` (0: the main image). A
+// sample's contributions are collected first and committed only if all are finite.
+struct LayerContribution {
+    uint32_t mask;
+    Rgb value;
+};
+using ContributionList = std::vector<LayerContribution>;
+
+}  // namespace umbra

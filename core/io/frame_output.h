@@ -1,0 +1,30 @@
+#pragma once
+// A rendered frame -> its multi-part EXR (SPEC §4): part `rgba` first, then one part per shadow
+// layer, every part tagged with the caster set it measures. Shared by `umbra render` and the farm.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/film/frame_buffer.h"
+#include "core/scene/scene.h"
+
+namespace umbra {
+
+// Names of the image channels of a frame: R, G, B, A, then <part>.R/G/B per shadow layer.
+std::vector<std::string> frame_channel_names(const Scene& scene);
+// Part name of layer `index` (1-based): "shadow_" + the casters' names, made safe for
+// compositors (letters, digits, underscore) and unique.
+std::vector<std::string> layer_part_names(const Scene& scene);
+// Caster names of a layer, sorted, comma-separated: the `umbra/casters` attribute.
+std::string layer_caster_list(const Scene& scene, uint32_t mask);
+
+struct FrameMetadata {
+    double render_seconds = 0;
+    RenderStats stats;
+    std::map<std::string, std::string> extra;  // added to every part
+};
+
+void write_frame_exr(const std::string& path, const Scene& scene, const Image& image,
+                     const FrameMetadata& meta);
+
+}  // namespace umbra

@@ -1,0 +1,194 @@
+// SPEC §2.5 identities, tested statistically: a shadow layer rendered in one pass equals the
+// image-subtraction reference (inclusion-exclusion over "removed" and "black" standard renders).
+// Each side is rendered with several independent seeds; the per-seed differences of region means
+// are compared against their standard error. Fixed seeds make the tests deterministic.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/io/frame_output.h"
+#include "core/scene/scene_loader.h"
+#include "tests/test_support.h"
+
+namespace umbra::test {
+namespace {
+
+constexpr int kSeeds = 8;
+
+// 2x2 regions x RGB of the part whose first channel is `ch`.
+std::vector<double> region_means(const Image& img, int ch) {
+    std::vector<double> out(12, 0.0);
+    const int hw = img.width / 2, hh = img.height / 2;
+    for (int y = 0; y < 2 * hh; ++y)
+        for (int x = 0; x < 2 * hw; ++x)
+            for (int c = 0; c < 3; ++c) out[((y / hh) * 2 + x / hw) * 3 + c] += img.at(x, y, ch + c);
+    for (double& v : out) v /= double(hw) * hh;
+    return out;
+}
+
+Image render_with(const std::string& json, const SceneEdits& edits, uint64_t seed) {
+    auto scene = load_scene_from_string(json, "identity.json", ".", edits);
+    scene->settings.seed = seed;
+    return render_image(*scene, 2, 16);
+}
+
+// The channel of the layer whose caster set is exactly `names` (sorted, comma-separated).
+int layer_channel(const Scene& scene, const std::string& names) {
+    for (int i = 1; i <= scene.layer_layout.num_layers(); ++i)
+        if (layer_caster_list(scene, scene.layer_layout.mask(i)) == names)
+            return LayerLayout::channel(i);
+    return -1;
+}
+
+struct Term {
+    double sign;
+    SceneEdits edits;
+};
+
+// Checks that the layer `layer` ("a,b") of a render with `casters` matches sum(sign * R(edits)).
+void expect_identity(const std::string& json, const std::vector<std::string>& casters,
+                     const std::string& layer, const std::vector<Term>& terms) {
+    SceneEdits layered;
+    layered.override_casters = true;
+    layered.casters = casters;
+    auto probe = load_scene_from_string(json, "identity.json", ".", layered);
+    const int ch = layer_channel(*probe, layer);
+    ASSERT_GE(ch, 0) << "no layer " << layer;
+    std::vector<std::vector<double>> diffs(12), layer_values(12);
+    for (int k = 0; k < kSeeds; ++k) {
+        const std::vector<double> s = region_means(render_with(json, layered, 1000 + k), ch);
+        std::vector<double> ref(12, 0.0);
+        for (size_t t = 0; t < terms.size(); ++t) {
+            SceneEdits e = terms[t].edits;
+            e.override_casters = true;  // references are standard renders
+            const std::vector<double> r =
+                region_means(render_with(json, e, 2000 + 100 * t + k), 0);
+            for (int i = 0; i < 12; ++i) ref[i] += terms[t].sign * r[i];
+        }
+        for (int i = 0; i < 12; ++i) {
+            diffs[i].push_back(s[i] - ref[i]);
+            layer_values[i].push_back(s[i]);
+        }
+    }
+    int significant = 0;
+    for (int i = 0; i < 12; ++i) {
+        const MeanError d = mean_error(diffs[i]), v = mean_error(layer_values[i]);
+        EXPECT_NEAR(d.mean, 0.0, 4.5 * d.stderr_ + 1e-6)
+            << "layer " << layer << " region " << i / 3 << " channel " << i % 3 << ": layer "
+            << v.mean << ", difference " << d.mean << " +- " << d.stderr_;
+        if (v.mean > 8 * v.stderr_ && v.mean > 1e-3) ++significant;
+    }
+    // The identity is only a test if the layer holds a clear signal somewhere.
+    EXPECT_GE(significant, 3) << "layer " << layer << " is too faint to test anything";
+}
+
+SceneEdits removed(std::vector<std::string> r, std::vector<std::string> b = {}) {
+    SceneEdits e;
+    e.remove = std::move(r);
+    e.black = std::move(b);
+    return e;
+}
+
+// A floor under an area light, seen from above; casters hover in between.
+std::string stage(const std::string& casters_json) {
+    return R"({
+      "render": {"resolution": [24, 24], "spp": 96, "max_depth": 6},
+      "camera": {"eye": [0, 4, 2.5], "target": [0, 0, 0], "fov": 45},
+      "objects": [
+        {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": 0.7},
+         "transform": [{"scale": 2}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
+        {"name": "lamp", "shape": {"type": "quad"}, "material": {"type": "emission", "radiance": 8},
+         "transform": [{"scale": 0.5}, {"rotate": {"axis": [1, 0, 0], "angle": 90}}, {"translate": [0.4, 2.5, -0.3]}]})" +
+           casters_json + R"(
+      ]
+    })";
+}
+
+const std::string kSolid = R"(,
+        {"name": "block", "shape": {"type": "box"}, "material": {"type": "diffuse", "albedo": 0.5},
+         "transform": [{"scale": [0.3, 0.2, 0.3]}, {"translate": [0, 0.8, 0]}]})";
+const std::string kFog = R"(,
+        {"name": "fog", "medium": {"type": "homogeneous", "density": 2.5, "albedo": 0.7, "g": 0.3},
+         "transform": [{"scale": [0.45, 0.3, 0.45]}, {"translate": [-0.3, 0.9, 0.1]}]})";
+const std::string kFog2 = R"(,
+        {"name": "mist", "medium": {"type": "homogeneous", "density": 1.8, "albedo": 0.5},
+         "transform": [{"scale": [0.4, 0.35, 0.4]}, {"translate": [0.1, 1.0, -0.1]}]})";
+
+TEST(ShadowLayers, SolidCasterMatchesRemovedMinusBlack) {
+    expect_identity(stage(kSolid), {"block"}, "block",
+                    {{+1, removed({"block"})}, {-1, removed({}, {"block"})}});
+}
+
+TEST(ShadowLayers, MediumCasterMatchesRemovedMinusBlack) {
+    expect_identity(stage(kFog), {"fog"}, "fog",
+                    {{+1, removed({"fog"})}, {-1, removed({}, {"fog"})}});
+}
+
+TEST(ShadowLayers, MutualShadowOfOverlappingMedia) {
+    // S_{fog,mist} = R(both removed) - R(mist removed, fog black) - R(fog removed, mist black)
+    //              + R(both black)
+    expect_identity(stage(kFog + kFog2), {"fog", "mist"}, "fog,mist",
+                    {{+1, removed({"fog", "mist"})},
+                     {-1, removed({"mist"}, {"fog"})},
+                     {-1, removed({"fog"}, {"mist"})},
+                     {+1, removed({}, {"fog", "mist"})}});
+}
+
+TEST(ShadowLayers, MediumAndSolidTogether) {
+    expect_identity(stage(kFog + kSolid), {"fog", "block"}, "block,fog",
+                    {{+1, removed({"fog", "block"})},
+                     {-1, removed({"block"}, {"fog"})},
+                     {-1, removed({"fog"}, {"block"})},
+                     {+1, removed({}, {"fog", "block"})}});
+}
+
+TEST(ShadowLayers, SingleLayersOfTwoCasters) {
+    // With two casters, S_{fog} alone is R(fog removed) - R(fog black) with the block present.
+    expect_identity(stage(kFog + kSolid), {"fog", "block"}, "fog",
+                    {{+1, removed({"fog"})}, {-1, removed({}, {"fog"})}});
+}
+
+TEST(ShadowLayers, MainImageKeepsTheStandardExpectation) {
+    // Identity 3 in its single-pass form: the layered render's main image is the image.
+    const std::string json = stage(kFog + kSolid);
+    SceneEdits layered;
+    layered.override_casters = true;
+    layered.casters = {"fog", "block"};
+    std::vector<std::vector<double>> diffs(12);
+    for (int k = 0; k < kSeeds; ++k) {
+        const auto a = region_means(render_with(json, layered, 300 + k), 0);
+        const auto b = region_means(render_with(json, removed({}), 400 + k), 0);
+        for (int i = 0; i < 12; ++i) diffs[i].push_back(a[i] - b[i]);
+    }
+    for (int i = 0; i < 12; ++i) {
+        const MeanError d = mean_error(diffs[i]);
+        EXPECT_NEAR(d.mean, 0.0, 4.5 * d.stderr_ + 1e-6) << "region " << i / 3;
+    }
+}
+
+TEST(ShadowLayers, LayersBeyondMaxOrderAreAbsentAndOthersUnchanged) {
+    SceneEdits e;
+    e.override_casters = true;
+    e.casters = {"fog", "mist", "block"};
+    auto full = load_scene_from_string(stage(kFog + kFog2 + kSolid), "t.json", ".", e);
+    EXPECT_EQ(full->layer_layout.num_layers(), 7);
+    auto json = nlohmann::json::parse(stage(kFog + kFog2 + kSolid));
+    json["shadow_layers"] = {{"max_order", 1}};
+    auto limited = load_scene_from_string(json.dump(), "t.json", ".", e);
+    EXPECT_EQ(limited->layer_layout.num_layers(), 3);
+    full->settings.spp = limited->settings.spp = 4;
+    const Image a = render_image(*full), b = render_image(*limited);
+    // Same seed, same paths: the main image and the first-order layers are bit-identical.
+    for (const char* layer : {"fog", "mist", "block"}) {
+        const int ca = layer_channel(*full, layer), cb = layer_channel(*limited, layer);
+        ASSERT_GE(ca, 0);
+        ASSERT_GE(cb, 0);
+        for (int y = 0; y < a.height; ++y)
+            for (int x = 0; x < a.width; ++x) ASSERT_EQ(a.at(x, y, ca), b.at(x, y, cb));
+    }
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x) ASSERT_EQ(a.at(x, y, 0), b.at(x, y, 0));
+}
+
+}  // namespace
+}  // namespace umbra::test
