@@ -88,6 +88,7 @@ static double raw_embree_rays_per_second(const Scene& scene, uint64_t n_rays) {
 int main(int argc, char** argv) {
     std::string scene_path = std::string(UMBRA_SOURCE_DIR) + "/scenes/cornell-smoke/scene.json";
     int spp = 16, res = 128, threads = 1;
+    std::string casters = "-";  // "-": the scene's own
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto next = [&]() -> const char* {
@@ -101,8 +102,9 @@ int main(int argc, char** argv) {
         else if (a == "--spp") spp = std::atoi(next());
         else if (a == "--resolution") res = std::atoi(next());
         else if (a == "--threads") threads = std::atoi(next());
+        else if (a == "--casters") casters = next();
         else {
-            std::fprintf(stderr, "usage: umbra_bench [--scene S] [--spp N] [--resolution N] [--threads N]\n");
+            std::fprintf(stderr, "usage: umbra_bench [--scene S] [--spp N] [--resolution N] [--threads N] [--casters a,b|\"\"]\n");
             return 2;
         }
     }
@@ -114,7 +116,19 @@ int main(int argc, char** argv) {
     const double rss_base = current_rss_mb();
     std::unique_ptr<Scene> scene;
     try {
-        scene = load_scene(scene_path);
+        SceneEdits edits;
+        if (casters != "-") {
+            edits.override_casters = true;
+            std::string cur;
+            for (char ch : casters + ",")
+                if (ch == ',') {
+                    if (!cur.empty()) edits.casters.push_back(cur);
+                    cur.clear();
+                } else {
+                    cur += ch;
+                }
+        }
+        scene = load_scene(scene_path, edits);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra_bench: %s\n", e.what());
         return 2;
@@ -144,7 +158,8 @@ int main(int argc, char** argv) {
     const double peak = peak_rss_mb();
     const double rays = double(st.rays + st.shadow_rays);
     std::printf("scene            %s\n", scene_path.c_str());
-    std::printf("settings         %dx%d, %d spp, %d thread(s)\n", res, res, spp, threads);
+    std::printf("settings         %dx%d, %d spp, %d thread(s), %d casters, %d layers\n", res, res, spp,
+                threads, int(scene->shadow_layers.casters.size()), scene->layer_layout.num_layers());
     std::printf("render time      %.3f s\n", secs);
     std::printf("samples/s        %.0f\n", double(st.samples) / secs);
     std::printf("rays/s           %.0f  (%llu closest-hit + %llu shadow)\n", rays / secs,

@@ -134,6 +134,17 @@ int run_render(const RenderArgs& a) {
         png = std::filesystem::path(out).replace_extension(".png").string();
         try {
             write_png_preview(png, img);
+            // One preview per shadow layer while there are few of them (a 1023-layer render
+            // should not litter the folder); the EXR holds them all.
+            const auto parts = layer_part_names(*scene);
+            if (parts.size() <= 7)
+                for (size_t i = 0; i < parts.size(); ++i) {
+                    const int ch = LayerLayout::channel(int(i) + 1);
+                    const std::string lp = std::filesystem::path(out).replace_extension("").string() +
+                                           "." + parts[i] + ".png";
+                    write_png_preview(lp, img, ch, ch + 1, ch + 2);
+                    png += ", " + lp;
+                }
         } catch (const std::exception& e) {
             std::fprintf(stderr, "umbra: error: %s\n", e.what());
             return 1;

@@ -43,12 +43,18 @@ TEST(Determinism, CliRendersAreBitIdenticalAcrossTilesAndThreads) {
     ASSERT_EQ(0, run_command(common + " --tile 16 --threads 2 -o " + dir + "/a.exr", &out)) << out;
     ASSERT_EQ(0, run_command(common + " --tile 64 --threads 1 -o " + dir + "/b.exr", &out)) << out;
     const auto a = read_exr(dir + "/a.exr"), b = read_exr(dir + "/b.exr");
-    ASSERT_EQ(a.size(), 1u);
-    ASSERT_EQ(b.size(), 1u);
+    // The scene renders its smoke shadow layer too: part rgba, then shadow_smoke.
+    ASSERT_EQ(a.size(), 2u);
+    ASSERT_EQ(b.size(), 2u);
     EXPECT_EQ(a[0].name, "rgba");
-    ASSERT_EQ(a[0].image.data.size(), b[0].image.data.size());
-    EXPECT_EQ(0, std::memcmp(a[0].image.data.data(), b[0].image.data.data(),
-                             a[0].image.data.size() * sizeof(float)));
+    EXPECT_EQ(a[1].name, "shadow_smoke");
+    EXPECT_EQ(a[1].attributes.at("umbra/casters"), "smoke");
+    for (size_t p = 0; p < a.size(); ++p) {
+        ASSERT_EQ(a[p].image.data.size(), b[p].image.data.size());
+        EXPECT_EQ(0, std::memcmp(a[p].image.data.data(), b[p].image.data.data(),
+                                 a[p].image.data.size() * sizeof(float)))
+            << "part " << a[p].name;
+    }
 }
 
 } // namespace

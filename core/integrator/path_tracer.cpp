@@ -47,21 +47,21 @@ void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const Cast
     r->common = 1;
     r->zero = 0;
     r->num_partial = 0;
-    if (num_casters_ == 0) {
-        ++stats.shadow_rays;
-        if (scene_.accel->occluded(ray, 0.0f, tmax)) {
-            r->common = 0;
-            return;
-        }
-    } else {
-        // Walk every surface on the segment: casters may let it through or record a loss.
+    const Accel* occluders = scene_.caster_accel ? scene_.occluder_accel.get() : scene_.accel.get();
+    ++stats.shadow_rays;
+    if (occluders->occluded(ray, 0.0f, tmax)) {
+        r->common = 0;
+        return;
+    }
+    if (scene_.caster_accel) {
+        // Walk the solid casters on the segment: each lets it through or records a loss.
         float t = 0;
         SurfaceHit hit;
         for (;;) {
             ++stats.shadow_rays;
-            if (!scene_.accel->intersect(ray, t, tmax, &hit)) break;
+            if (!scene_.caster_accel->intersect(ray, t, tmax, &hit)) break;
             const int c = scene_.objects[hit.object].caster;
-            if (c < 0 || (cs.interacted >> c & 1)) {
+            if (cs.interacted >> c & 1) {
                 r->common = 0;
                 return;
             }

@@ -35,6 +35,25 @@ void Scene::finalize() {
     for (SceneObject& o : objects) o.caster = -1;
     for (size_t c = 0; c < shadow_layers.casters.size(); ++c)
         objects[shadow_layers.casters[c]].caster = int(c);
+    occluder_accel.reset();
+    caster_accel.reset();
+    bool solid_casters = false;
+    for (const SceneObject& o : objects) solid_casters |= o.caster >= 0 && o.kind == ObjectKind::Surface;
+    if (solid_casters) {
+        occluder_accel = std::make_unique<Accel>();
+        caster_accel = std::make_unique<Accel>();
+        for (size_t i = 0; i < objects.size(); ++i) {
+            const SceneObject& o = objects[i];
+            if (o.kind != ObjectKind::Surface) continue;
+            Accel& a = o.caster >= 0 ? *caster_accel : *occluder_accel;
+            if (o.is_sphere)
+                a.add_sphere(o.sphere, int(i));
+            else
+                a.add_mesh(*o.mesh, int(i));
+        }
+        occluder_accel->commit();
+        caster_accel->commit();
+    }
     layer_layout = LayerLayout(int(shadow_layers.casters.size()), shadow_layers.max_order);
     medium_caster.assign(media.size(), -1);
     for (size_t m = 0; m < media.size(); ++m) medium_caster[m] = objects[medium_object[m]].caster;

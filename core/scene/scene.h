@@ -58,6 +58,9 @@ struct Scene {
     std::vector<Light> lights;
     int environment = -1; // index into lights, or -1 (black)
     std::unique_ptr<Accel> accel;
+    // With solid casters, shadow rays ask two cheaper questions instead of walking every
+    // surface: "does a non-caster block?" (any-hit) and "which casters are crossed?".
+    std::unique_ptr<Accel> occluder_accel, caster_accel;
     std::unique_ptr<MediumSet> medium_set;
     ShadowLayerSettings shadow_layers;
     LayerLayout layer_layout;        // from shadow_layers (set by finalize)

@@ -451,6 +451,8 @@ void Loader::apply_edits() {
                 if (other.medium > m) --other.medium;
         }
         scene_->objects.erase(scene_->objects.begin() + i);
+        // A removed object is no caster any more: `--remove smoke` is the reference render.
+        std::erase_if(casters_, [&](const CasterRef& c) { return c.name == name; });
         for (int& mo : scene_->medium_object)
             if (mo > i) --mo;
     }
