@@ -25,6 +25,7 @@ demo: build
 	@echo
 	@echo "EXR:         $(CURDIR)/out/cornell-smoke.exr"
 	@echo "PNG preview: $(CURDIR)/out/cornell-smoke.png"
+	@echo "Smoke shadow layer preview: $(CURDIR)/out/cornell-smoke.shadow_smoke.png"
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
