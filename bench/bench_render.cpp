@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <cstring>
 #include <embree3/rtcore.h>
-#include <string>
 #include <openvdb/openvdb.h>
+#include <string>
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
 
@@ -25,7 +25,7 @@ using Clock = std::chrono::steady_clock;
 static double peak_rss_mb() {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    return double(ru.ru_maxrss) / 1024.0;  // Linux reports KiB
+    return double(ru.ru_maxrss) / 1024.0; // Linux reports KiB
 }
 
 static double current_rss_mb() {
@@ -88,7 +88,7 @@ static double raw_embree_rays_per_second(const Scene& scene, uint64_t n_rays) {
 int main(int argc, char** argv) {
     std::string scene_path = std::string(UMBRA_SOURCE_DIR) + "/scenes/cornell-smoke/scene.json";
     int spp = 16, res = 128, threads = 1;
-    std::string casters = "-";  // "-": the scene's own
+    std::string casters = "-"; // "-": the scene's own
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto next = [&]() -> const char* {
@@ -98,13 +98,19 @@ int main(int argc, char** argv) {
             }
             return argv[++i];
         };
-        if (a == "--scene") scene_path = next();
-        else if (a == "--spp") spp = std::atoi(next());
-        else if (a == "--resolution") res = std::atoi(next());
-        else if (a == "--threads") threads = std::atoi(next());
-        else if (a == "--casters") casters = next();
+        if (a == "--scene")
+            scene_path = next();
+        else if (a == "--spp")
+            spp = std::atoi(next());
+        else if (a == "--resolution")
+            res = std::atoi(next());
+        else if (a == "--threads")
+            threads = std::atoi(next());
+        else if (a == "--casters")
+            casters = next();
         else {
-            std::fprintf(stderr, "usage: umbra_bench [--scene S] [--spp N] [--resolution N] [--threads N] [--casters a,b|\"\"]\n");
+            std::fprintf(stderr, "usage: umbra_bench [--scene S] [--spp N] [--resolution N] "
+                                 "[--threads N] [--casters a,b|\"\"]\n");
             return 2;
         }
     }
@@ -141,10 +147,13 @@ int main(int argc, char** argv) {
     // What the scene needs to hold in memory: meshes, density grids, the frame's sums.
     double scene_bytes = 0;
     for (const SceneObject& o : scene->objects)
-        if (o.mesh) scene_bytes += double(o.mesh->positions.size() * 12 + o.mesh->indices.size() * 4);
+        if (o.mesh)
+            scene_bytes += double(o.mesh->positions.size() * 12 + o.mesh->indices.size() * 4);
     for (const auto& m : scene->media)
-        if (const auto* v = dynamic_cast<const VdbMedium*>(m.get())) scene_bytes += double(v->memory_bytes());
-    const double frame_bytes = double(res) * res * scene->layer_layout.channels() * (8 + 4) + double(res) * res * 4;
+        if (const auto* v = dynamic_cast<const VdbMedium*>(m.get()))
+            scene_bytes += double(v->memory_bytes());
+    const double frame_bytes =
+        double(res) * res * scene->layer_layout.channels() * (8 + 4) + double(res) * res * 4;
     const double rss_loaded = current_rss_mb();
 
     FrameOptions fo;
@@ -158,21 +167,24 @@ int main(int argc, char** argv) {
     const double peak = peak_rss_mb();
     const double rays = double(st.rays + st.shadow_rays);
     std::printf("scene            %s\n", scene_path.c_str());
-    std::printf("settings         %dx%d, %d spp, %d thread(s), %d casters, %d layers\n", res, res, spp,
-                threads, int(scene->shadow_layers.casters.size()), scene->layer_layout.num_layers());
+    std::printf("settings         %dx%d, %d spp, %d thread(s), %d casters, %d layers\n", res, res,
+                spp, threads, int(scene->shadow_layers.casters.size()),
+                scene->layer_layout.num_layers());
     std::printf("render time      %.3f s\n", secs);
     std::printf("samples/s        %.0f\n", double(st.samples) / secs);
     std::printf("rays/s           %.0f  (%llu closest-hit + %llu shadow)\n", rays / secs,
                 (unsigned long long)st.rays, (unsigned long long)st.shadow_rays);
     std::printf("density lookups  %.0f /s\n", double(st.density_lookups) / secs);
-    std::printf("zero-radiance    %.1f %%\n", 100.0 * double(st.zero_radiance_paths) / double(st.samples));
+    std::printf("zero-radiance    %.1f %%\n",
+                100.0 * double(st.zero_radiance_paths) / double(st.samples));
 
     const double raw = raw_embree_rays_per_second(*scene, 4000000);
-    std::printf("embree raw       %.0f rtcIntersect1/s (random rays, same geometry, 1 thread)\n", raw);
+    std::printf("embree raw       %.0f rtcIntersect1/s (random rays, same geometry, 1 thread)\n",
+                raw);
     std::printf("ray-rate ratio   %.1f %% of raw Embree%s\n", 100.0 * (rays / secs) / raw / threads,
                 threads > 1 ? " (per thread)" : "");
-    std::printf("memory           peak RSS %.1f MB; base %.1f MB, after load %.1f MB\n", peak, rss_base,
-                rss_loaded);
+    std::printf("memory           peak RSS %.1f MB; base %.1f MB, after load %.1f MB\n", peak,
+                rss_base, rss_loaded);
     std::printf("memory budget    scene+VDB+frame %.2f MB; growth over base %.1f MB (%.2fx)\n",
                 (scene_bytes + frame_bytes) / 1048576.0, peak - rss_base,
                 (peak - rss_base) / ((scene_bytes + frame_bytes) / 1048576.0));

@@ -101,10 +101,12 @@ int run_render(const RenderArgs& a) {
     const unsigned threads =
         a.threads > 0 ? unsigned(a.threads) : std::max(1u, std::thread::hardware_concurrency());
     if (!a.quiet)
-        std::fprintf(stderr, "umbra: rendering %s: %dx%d, %d spp, %u threads, %dpx tiles, %d casters, %d layers\n",
-                     a.scene.c_str(), scene->camera.width, scene->camera.height,
-                     scene->settings.spp, threads, a.tile, int(scene->shadow_layers.casters.size()),
-                     scene->layer_layout.num_layers());
+        std::fprintf(
+            stderr,
+            "umbra: rendering %s: %dx%d, %d spp, %u threads, %dpx tiles, %d casters, %d layers\n",
+            a.scene.c_str(), scene->camera.width, scene->camera.height, scene->settings.spp,
+            threads, a.tile, int(scene->shadow_layers.casters.size()),
+            scene->layer_layout.num_layers());
     Progress progress("render", a.quiet);
     FrameOptions fo;
     fo.threads = int(threads);
@@ -140,8 +142,9 @@ int run_render(const RenderArgs& a) {
             if (parts.size() <= 7)
                 for (size_t i = 0; i < parts.size(); ++i) {
                     const int ch = LayerLayout::channel(int(i) + 1);
-                    const std::string lp = std::filesystem::path(out).replace_extension("").string() +
-                                           "." + parts[i] + ".png";
+                    const std::string lp =
+                        std::filesystem::path(out).replace_extension("").string() + "." + parts[i] +
+                        ".png";
                     write_png_preview(lp, img, ch, ch + 1, ch + 2);
                     png += ", " + lp;
                 }
@@ -183,11 +186,13 @@ void add_render_command(CLI::App& app) {
     cmd->add_option("--tile", args->tile, "Tile size in pixels")->check(CLI::Range(1, 16384));
     cmd->add_option("--seed", args->seed, "Sampler seed (overrides the scene)")
         ->check(CLI::NonNegativeNumber);
-    cmd->add_option("--casters", args->casters,
-                    "Comma-separated shadow casters, replacing the scene's (\"\" = none: a standard render)")
+    cmd->add_option(
+           "--casters", args->casters,
+           "Comma-separated shadow casters, replacing the scene's (\"\" = none: a standard render)")
         ->each([args](const std::string&) { args->casters_given = true; });
     cmd->add_option("--remove", args->remove, "Delete this object (repeatable)")->take_all();
-    cmd->add_option("--black", args->black, "Make this object purely absorbing (repeatable)")->take_all();
+    cmd->add_option("--black", args->black, "Make this object purely absorbing (repeatable)")
+        ->take_all();
     cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary");
     cmd->add_flag("--no-preview", args->no_preview, "Do not write the PNG preview");
     cmd->final_callback([args] { throw CLI::RuntimeError(run_render(*args)); });

@@ -21,7 +21,8 @@ std::vector<double> region_means(const Image& img, int ch) {
     const int hw = img.width / 2, hh = img.height / 2;
     for (int y = 0; y < 2 * hh; ++y)
         for (int x = 0; x < 2 * hw; ++x)
-            for (int c = 0; c < 3; ++c) out[((y / hh) * 2 + x / hw) * 3 + c] += img.at(x, y, ch + c);
+            for (int c = 0; c < 3; ++c)
+                out[((y / hh) * 2 + x / hw) * 3 + c] += img.at(x, y, ch + c);
     for (double& v : out) v /= double(hw) * hh;
     return out;
 }
@@ -60,9 +61,8 @@ void expect_identity(const std::string& json, const std::vector<std::string>& ca
         std::vector<double> ref(12, 0.0);
         for (size_t t = 0; t < terms.size(); ++t) {
             SceneEdits e = terms[t].edits;
-            e.override_casters = true;  // references are standard renders
-            const std::vector<double> r =
-                region_means(render_with(json, e, 2000 + 100 * t + k), 0);
+            e.override_casters = true; // references are standard renders
+            const std::vector<double> r = region_means(render_with(json, e, 2000 + 100 * t + k), 0);
             for (int i = 0; i < 12; ++i) ref[i] += terms[t].sign * r[i];
         }
         for (int i = 0; i < 12; ++i) {
@@ -148,6 +148,26 @@ TEST(ShadowLayers, SingleLayersOfTwoCasters) {
                     {{+1, removed({"fog"})}, {-1, removed({}, {"fog"})}});
 }
 
+TEST(ShadowLayers, IndirectShadowFromACasterLitOnlyByAReflector) {
+    // A spot light shines up at a white panel; the floor sees only the panel's bounce light, so
+    // the fog's shadow on the floor is purely indirect.
+    const std::string json = R"({
+      "render": {"resolution": [24, 24], "spp": 96, "max_depth": 4},
+      "camera": {"eye": [0, 1.2, 3.5], "target": [0, 0.3, 0], "fov": 50},
+      "objects": [
+        {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": 0.8},
+         "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
+        {"name": "panel", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": 0.9},
+         "transform": [{"scale": 1.5}, {"rotate": {"axis": [1, 0, 0], "angle": 90}}, {"translate": [0, 2, 0]}]},
+        {"name": "fog", "medium": {"type": "homogeneous", "density": 3, "albedo": 0.5},
+         "transform": [{"scale": [0.4, 0.25, 0.4]}, {"translate": [0, 0.6, 0]}]}
+      ],
+      "lights": [{"type": "spot", "position": [0, 1.5, 0], "target": [0, 2, 0], "intensity": 30,
+                  "cone_angle": 60, "falloff_angle": 5}]
+    })";
+    expect_identity(json, {"fog"}, "fog", {{+1, removed({"fog"})}, {-1, removed({}, {"fog"})}});
+}
+
 TEST(ShadowLayers, MainImageKeepsTheStandardExpectation) {
     // Identity 3 in its single-pass form: the layered render's main image is the image.
     const std::string json = stage(kFog + kSolid);
@@ -190,5 +210,5 @@ TEST(ShadowLayers, LayersBeyondMaxOrderAreAbsentAndOthersUnchanged) {
         for (int x = 0; x < a.width; ++x) ASSERT_EQ(a.at(x, y, 0), b.at(x, y, 0));
 }
 
-}  // namespace
-}  // namespace umbra::test
+} // namespace
+} // namespace umbra::test

@@ -14,4 +14,4 @@ struct LayerContribution {
 };
 using ContributionList = std::vector<LayerContribution>;
 
-}  // namespace umbra
+} // namespace umbra

@@ -7,7 +7,8 @@ namespace umbra {
 
 LayerLayout::LayerLayout(int num_casters, int max_order) : num_casters_(num_casters) {
     if (num_casters < 0 || num_casters > kMaxCasters)
-        throw std::invalid_argument("at most " + std::to_string(kMaxCasters) + " casters are supported");
+        throw std::invalid_argument("at most " + std::to_string(kMaxCasters) +
+                                    " casters are supported");
     const int k = max_order <= 0 ? num_casters : std::min(max_order, num_casters);
     if (num_casters > kMaxDenseCasters && (max_order <= 0 || max_order > 3))
         throw std::invalid_argument("more than " + std::to_string(kMaxDenseCasters) +
@@ -23,4 +24,4 @@ LayerLayout::LayerLayout(int num_casters, int max_order) : num_casters_(num_cast
         }
 }
 
-}  // namespace umbra
+} // namespace umbra

@@ -10,7 +10,7 @@
 namespace umbra {
 
 constexpr int kMaxCasters = 16;
-constexpr int kMaxDenseCasters = 10;  // all 2^N - 1 layers; beyond this, max_order is required
+constexpr int kMaxDenseCasters = 10; // all 2^N - 1 layers; beyond this, max_order is required
 
 class LayerLayout {
 public:
@@ -28,8 +28,8 @@ public:
 
 private:
     int num_casters_ = 0;
-    std::vector<int> index_;       // by mask
-    std::vector<uint32_t> masks_;  // by index
+    std::vector<int> index_;      // by mask
+    std::vector<uint32_t> masks_; // by index
 };
 
-}  // namespace umbra
+} // namespace umbra

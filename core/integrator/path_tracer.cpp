@@ -15,9 +15,11 @@ Vec3 offset_origin(const Vec3& p, const Vec3& n, const Vec3& dir) {
     return p + n * (dot(n, dir) >= 0 ? eps : -eps);
 }
 
-float next_t(float t) { return t * (1 + 1e-6f) + 1e-5f; }
+float next_t(float t) {
+    return t * (1 + 1e-6f) + 1e-5f;
+}
 
-}  // namespace
+} // namespace
 
 PathTracer::PathTracer(const Scene& scene)
     : scene_(scene), num_casters_(int(scene.shadow_layers.casters.size())) {
@@ -36,7 +38,7 @@ bool PathTracer::intersect(const Ray& ray, uint32_t skipped, RenderStats& stats,
         if (!scene_.accel->intersect(ray, tmin, kInfinity, hit)) return false;
         const int c = scene_.objects[hit->object].caster;
         if (c < 0 || !(skipped >> c & 1)) return true;
-        tmin = next_t(hit->t);  // a skipped caster is transparent for the rest of the path
+        tmin = next_t(hit->t); // a skipped caster is transparent for the rest of the path
     }
 }
 
@@ -65,7 +67,7 @@ void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const Cast
                 r->common = 0;
                 return;
             }
-            if (!(cs.skipped >> c & 1)) r->zero |= 1u << c;  // a FRESH solid caster: a_c = 0
+            if (!(cs.skipped >> c & 1)) r->zero |= 1u << c; // a FRESH solid caster: a_c = 0
             t = next_t(hit.t);
         }
     }
@@ -78,7 +80,7 @@ void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const Cast
     for (size_t m = 0; m < ms.size(); ++m) {
         if (!(touched >> m & 1)) continue;
         const int c = scene_.medium_caster[m];
-        if (c >= 0 && (cs.skipped >> c & 1)) continue;  // skipped: transparent
+        if (c >= 0 && (cs.skipped >> c & 1)) continue; // skipped: transparent
         const bool fresh = c >= 0 && !(cs.interacted >> c & 1);
         if (fresh && (r->zero >> c & 1)) continue;
         const float tr = ms.transmittance(int(m), ray, seg, rng, ts);
@@ -145,14 +147,14 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
     const size_t first = out.size();
     PathResult result;
     Rgb beta(1.0f);
-    int depth = 0;         // real scattering events so far; skipped events do not count
-    bool specular = true;  // last event was a delta lobe (or the camera): no MIS on emission
-    float prev_pdf = 0;    // solid-angle pdf of the direction that produced `ray`
+    int depth = 0;        // real scattering events so far; skipped events do not count
+    bool specular = true; // last event was a delta lobe (or the camera): no MIS on emission
+    float prev_pdf = 0;   // solid-angle pdf of the direction that produced `ray`
     Vec3 prev_p = ray.o;
     Pcg32& rng = sampler.rng();
     TrackingStats ts;
     CasterState cs;
-    uint64_t ignored_media = 0;  // media of skipped casters
+    uint64_t ignored_media = 0; // media of skipped casters
 
     // Emission reached by the path (not by a shadow ray) belongs to the layer of the casters
     // it skipped: FRESH casters were not crossed (alpha = 1) and interacted ones are out.
@@ -244,7 +246,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                     add_emission(beta * le * w);
                 }
             }
-            if (mat.type == MaterialType::Emission) break;  // emitters absorb
+            if (mat.type == MaterialType::Emission) break; // emitters absorb
             if (++depth > settings.max_depth) break;
             // Shading frame: the interpolated normal when the mesh has one.
             Vec3 ns = n;
@@ -293,4 +295,4 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
     return result;
 }
 
-}  // namespace umbra
+} // namespace umbra

@@ -12,8 +12,8 @@
 namespace umbra {
 
 struct PathResult {
-    Rgb radiance;     // main image only
-    float alpha = 0;  // 1 if the camera ray met a surface or a medium collision
+    Rgb radiance;    // main image only
+    float alpha = 0; // 1 if the camera ray met a surface or a medium collision
 };
 
 class PathTracer {
@@ -46,15 +46,16 @@ private:
     void shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs, Pcg32& rng,
                     RenderStats& stats, ShadowResult* r) const;
     // Splits `value` over the layers M | s for every subset s of the partial casters (SPEC §2.3).
-    void distribute(const Rgb& value, uint32_t m, const ShadowResult& sr, ContributionList& out) const;
+    void distribute(const Rgb& value, uint32_t m, const ShadowResult& sr,
+                    ContributionList& out) const;
     // Closest surface hit, passing through skipped solid casters.
     bool intersect(const Ray& ray, uint32_t skipped, RenderStats& stats, SurfaceHit* hit) const;
     float light_select_pmf() const { return 1.0f / float(scene_.lights.size()); }
 
     const Scene& scene_;
     int num_casters_;
-    uint64_t caster_media_ = 0;       // media that are casters
-    uint64_t caster_media_of_[32] = {};  // caster index -> its medium bit (0 for solids)
+    uint64_t caster_media_ = 0;         // media that are casters
+    uint64_t caster_media_of_[32] = {}; // caster index -> its medium bit (0 for solids)
 };
 
-}  // namespace umbra
+} // namespace umbra

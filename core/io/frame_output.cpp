@@ -32,7 +32,7 @@ std::vector<std::string> layer_part_names(const Scene& scene) {
         std::string name = "shadow";
         for (size_t c = 0; c < scene.shadow_layers.casters.size(); ++c)
             if (layout.mask(i) >> c & 1) {
-                name += '_';  // appended separately: GCC 12 -Wrestrict false positive on "_" + s
+                name += '_'; // appended separately: GCC 12 -Wrestrict false positive on "_" + s
                 name += sanitize(scene.objects[scene.shadow_layers.casters[c]].name);
             }
         std::string unique = name;
@@ -77,13 +77,15 @@ void write_frame_exr(const std::string& path, const Scene& scene, const Image& i
     const std::vector<std::string> names = layer_part_names(scene);
     for (size_t i = 0; i < names.size(); ++i) {
         const int ch = LayerLayout::channel(int(i) + 1);
-        ExrPart p{names[i], &image,
+        ExrPart p{names[i],
+                  &image,
                   {{names[i] + ".R", ch}, {names[i] + ".G", ch + 1}, {names[i] + ".B", ch + 2}},
                   common};
-        p.attributes["umbra/casters"] = layer_caster_list(scene, scene.layer_layout.mask(int(i) + 1));
+        p.attributes["umbra/casters"] =
+            layer_caster_list(scene, scene.layer_layout.mask(int(i) + 1));
         parts.push_back(std::move(p));
     }
     write_exr(path, parts);
 }
 
-}  // namespace umbra
+} // namespace umbra

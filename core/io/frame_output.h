@@ -21,10 +21,10 @@ std::string layer_caster_list(const Scene& scene, uint32_t mask);
 struct FrameMetadata {
     double render_seconds = 0;
     RenderStats stats;
-    std::map<std::string, std::string> extra;  // added to every part
+    std::map<std::string, std::string> extra; // added to every part
 };
 
 void write_frame_exr(const std::string& path, const Scene& scene, const Image& image,
                      const FrameMetadata& meta);
 
-}  // namespace umbra
+} // namespace umbra

@@ -39,7 +39,8 @@ public:
     // inside the medium, each with a majorant. Segments with a zero majorant are left out.
     virtual void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const = 0;
     // All segments at once (see march).
-    void majorants(const Ray& ray, float tmin, float tmax, std::vector<MajorantSegment>& out) const {
+    void majorants(const Ray& ray, float tmin, float tmax,
+                   std::vector<MajorantSegment>& out) const {
         MajorantLambda collect([&](const MajorantSegment& s) {
             out.push_back(s);
             return true;

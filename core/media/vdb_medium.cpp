@@ -1,12 +1,12 @@
 #include "core/media/vdb_medium.h"
 
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <mutex>
-#include <optional>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
+#include <optional>
 #include <stdexcept>
 
 namespace umbra {
@@ -165,7 +165,7 @@ namespace {
 // visit(cell, t_enter, t_exit) for each, in order, until it returns false.
 template <class Visit>
 void march_cells(const Vec3& o, const Vec3& d, float t0, float t1, const int lo[3], const int hi[3],
-           Visit&& visit) {
+                 Visit&& visit) {
     const Vec3 p = o + d * t0;
     int cell[3], step[3];
     float next[3], delta[3];

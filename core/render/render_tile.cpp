@@ -21,8 +21,9 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
     ContributionList contributions;
     for (int y = task.y0; y < task.y1; ++y)
         for (int x = task.x0; x < task.x1; ++x) {
-            double* px = &result.sums[(size_t(y - task.y0) * task.width() + (x - task.x0)) *
-                                      result.channels];
+            double* px =
+                &result
+                     .sums[(size_t(y - task.y0) * task.width() + (x - task.x0)) * result.channels];
             for (int s = task.sample_begin; s < task.sample_end; ++s) {
                 Sampler sampler({scene.settings.seed, task.frame, x, y, uint32_t(s)});
                 const Vec2 off = filter.sample(sampler.get2d());
@@ -46,7 +47,7 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                 if (!any) ++stats.zero_radiance_paths;
                 for (const LayerContribution& c : contributions) {
                     const int li = layout.index(c.mask);
-                    if (li < 0) continue;  // a layer beyond max_order
+                    if (li < 0) continue; // a layer beyond max_order
                     double* d = px + LayerLayout::channel(li);
                     d[0] += c.value.x;
                     d[1] += c.value.y;
@@ -59,4 +60,4 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
     return result;
 }
 
-}  // namespace umbra
+} // namespace umbra

@@ -38,7 +38,8 @@ void Scene::finalize() {
     occluder_accel.reset();
     caster_accel.reset();
     bool solid_casters = false;
-    for (const SceneObject& o : objects) solid_casters |= o.caster >= 0 && o.kind == ObjectKind::Surface;
+    for (const SceneObject& o : objects)
+        solid_casters |= o.caster >= 0 && o.kind == ObjectKind::Surface;
     if (solid_casters) {
         occluder_accel = std::make_unique<Accel>();
         caster_accel = std::make_unique<Accel>();

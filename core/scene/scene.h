@@ -28,9 +28,9 @@ struct RenderSettings {
 
 // SPEC §2: which objects are shadow casters and how layers are formed.
 struct ShadowLayerSettings {
-    std::vector<int> casters;              // object indices, in caster order
-    std::vector<float> skip_probability;   // per caster, in (0, 1)
-    int max_order = 0;                     // 0: every order
+    std::vector<int> casters;            // object indices, in caster order
+    std::vector<float> skip_probability; // per caster, in (0, 1)
+    int max_order = 0;                   // 0: every order
 };
 
 enum class ObjectKind { Surface, Medium };
@@ -63,8 +63,8 @@ struct Scene {
     std::unique_ptr<Accel> occluder_accel, caster_accel;
     std::unique_ptr<MediumSet> medium_set;
     ShadowLayerSettings shadow_layers;
-    LayerLayout layer_layout;        // from shadow_layers (set by finalize)
-    std::vector<int> medium_caster;  // media index -> caster index or -1 (set by finalize)
+    LayerLayout layer_layout;       // from shadow_layers (set by finalize)
+    std::vector<int> medium_caster; // media index -> caster index or -1 (set by finalize)
 
     int find_object(const std::string& name) const;
     // Builds the Embree scene, area-light tables and the medium set. Called once after loading.

@@ -1,9 +1,9 @@
 #include "core/scene/scene_loader.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <algorithm>
 #include <map>
 #include <sstream>
 
@@ -424,7 +424,8 @@ void Loader::read_shadow_layers(const JsonNode& n) {
 void Loader::apply_edits() {
     auto find = [&](const std::string& name, const char* option) {
         const int i = scene_->find_object(name);
-        if (i < 0) throw SceneError(name_ + ": " + option + " " + name + ": no object of that name");
+        if (i < 0)
+            throw SceneError(name_ + ": " + option + " " + name + ": no object of that name");
         return i;
     };
     for (const std::string& name : edits_.black) {
@@ -437,7 +438,7 @@ void Loader::apply_edits() {
             scene_->materials.push_back(black);
             o.material = int(scene_->materials.size() - 1);
         } else {
-            scene_->media[o.medium]->albedo = Rgb(0.0f);  // sigma_s = 0, same sigma_t
+            scene_->media[o.medium]->albedo = Rgb(0.0f); // sigma_s = 0, same sigma_t
         }
     }
     for (const std::string& name : edits_.remove) {
@@ -475,7 +476,8 @@ void Loader::resolve_casters() {
         sl.skip_probability.push_back(c.skip_probability);
     }
     if (sl.casters.size() > size_t(kMaxCasters))
-        throw SceneError(name_ + ": at most " + std::to_string(kMaxCasters) + " casters are supported");
+        throw SceneError(name_ + ": at most " + std::to_string(kMaxCasters) +
+                         " casters are supported");
     if (sl.casters.size() > size_t(kMaxDenseCasters) && (sl.max_order == 0 || sl.max_order > 3))
         throw SceneError(name_ + ": shadow_layers: " + std::to_string(sl.casters.size()) +
                          " casters need shadow_layers.max_order of at most 3 (at most " +
@@ -534,7 +536,8 @@ std::string describe_parse_error(const std::string& text, const json::parse_erro
 } // namespace
 
 std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
-                                              const std::string& base_dir, const SceneEdits& edits) {
+                                              const std::string& base_dir,
+                                              const SceneEdits& edits) {
     json doc;
     try {
         doc = json::parse(text);

@@ -14,9 +14,9 @@ namespace umbra {
 // `--black` do on the command line, so a reference for SPEC §2.5 is one command away.
 struct SceneEdits {
     bool override_casters = false;
-    std::vector<std::string> casters;  // replaces shadow_layers.casters when override_casters
-    std::vector<std::string> remove;   // objects deleted from the scene
-    std::vector<std::string> black;    // objects kept but purely absorbing (SPEC §2.5)
+    std::vector<std::string> casters; // replaces shadow_layers.casters when override_casters
+    std::vector<std::string> remove;  // objects deleted from the scene
+    std::vector<std::string> black;   // objects kept but purely absorbing (SPEC §2.5)
 };
 
 std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits = {});

@@ -1,0 +1,66 @@
+// A 1023-layer frame (N = 10 casters) through the EXR writer and back with OpenEXR: every part
+// present, named, tagged with its caster set, with the same windows and the right pixels.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <set>
+
+#include "core/io/exr_io.h"
+#include "core/io/frame_output.h"
+#include "core/scene/scene_loader.h"
+#include "tests/test_support.h"
+
+namespace umbra::test {
+namespace {
+
+TEST(LayeredExr, TenCastersGive1023TaggedPartsThatRoundTrip) {
+    std::string objects, casters;
+    for (int i = 0; i < 10; ++i) {
+        objects +=
+            std::string(i ? "," : "") + R"({"name": "piece)" + std::to_string(i) +
+            R"(", "shape": {"type": "box"}, "material": {"type": "diffuse"}, "transform": {"translate": [)" +
+            std::to_string(3 * i) + ", 0, 0]}}";
+        casters += std::string(i ? "," : "") + "\"piece" + std::to_string(i) + "\"";
+    }
+    auto scene = scene_from_json(R"({"render": {"resolution": [6, 4]},
+        "camera": {"eye": [0, 0, 5], "target": [0, 0, 0]},
+        "lights": [{"type": "point", "position": [0, 3, 0], "intensity": 1}],
+        "objects": [)" + objects +
+                                 R"(], "shadow_layers": {"casters": [)" + casters + "]}}");
+    ASSERT_EQ(scene->layer_layout.num_layers(), 1023);
+    Image img;
+    img.width = 6, img.height = 4;
+    img.channel_names = frame_channel_names(*scene);
+    ASSERT_EQ(img.channels(), 4 + 3 * 1023);
+    img.data.resize(size_t(img.width) * img.height * img.channels());
+    for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = float(i % 9973) * 0.5f;
+    const std::string dir = make_temp_dir("exr1023");
+    write_frame_exr(dir + "/frame.exr", *scene, img, {});
+    const auto parts = read_exr(dir + "/frame.exr");
+    ASSERT_EQ(parts.size(), 1024u);
+    EXPECT_EQ(parts[0].name, "rgba");
+    std::set<std::string> names;
+    for (size_t p = 0; p < parts.size(); ++p) {
+        names.insert(parts[p].name);
+        EXPECT_EQ(parts[p].image.width, 6);
+        EXPECT_EQ(parts[p].image.height, 4);
+        if (p == 0) continue;
+        const uint32_t mask = scene->layer_layout.mask(int(p));
+        const std::string tag = parts[p].attributes.at("umbra/casters");
+        EXPECT_EQ(tag, layer_caster_list(*scene, mask));
+        EXPECT_EQ(size_t(std::count(tag.begin(), tag.end(), ',') + 1), size_t(std::popcount(mask)));
+        // Channels are prefixed with the part name; OpenEXR sorts them: B, G, R.
+        ASSERT_EQ(parts[p].image.channel_names.size(), 3u);
+        EXPECT_EQ(parts[p].image.channel_names[2], parts[p].name + ".R");
+        const int ch = LayerLayout::channel(int(p));
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 6; ++x) {
+                ASSERT_EQ(parts[p].image.at(x, y, 2), img.at(x, y, ch));     // R
+                ASSERT_EQ(parts[p].image.at(x, y, 0), img.at(x, y, ch + 2)); // B
+            }
+    }
+    EXPECT_EQ(names.size(), 1024u); // unique part names
+}
+
+} // namespace
+} // namespace umbra::test
