@@ -9,6 +9,7 @@
 #include "cli/progress.h"
 #include "core/io/frame_output.h"
 #include "core/io/png_io.h"
+#include "core/render/bootstrap.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"
 
@@ -107,6 +108,12 @@ int run_render(const RenderArgs& a) {
             a.scene.c_str(), scene->camera.width, scene->camera.height, scene->settings.spp,
             threads, a.tile, int(scene->shadow_layers.casters.size()),
             scene->layer_layout.num_layers());
+    if (scene->shadow_layers.bootstrap_spp > 0 && scene->shadow_layers.prune_threshold > 0) {
+        const int n = bootstrap_prune_layers(*scene, int(threads));
+        if (!a.quiet)
+            std::fprintf(stderr, "umbra: bootstrap pass (%d spp) disabled %d of %d layers\n",
+                         scene->shadow_layers.bootstrap_spp, n, n + scene->layer_layout.num_layers());
+    }
     Progress progress("render", a.quiet);
     FrameOptions fo;
     fo.threads = int(threads);

@@ -21,6 +21,7 @@ add_library(umbra_core STATIC
   integrator/path_tracer.cpp
   render/render_tile.cpp
   render/render_frame.cpp
+  render/bootstrap.cpp
   io/exr_io.cpp
   io/png_io.cpp
   io/frame_output.cpp

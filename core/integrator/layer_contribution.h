@@ -11,6 +11,7 @@ namespace umbra {
 struct LayerContribution {
     uint32_t mask;
     Rgb value;
+    uint32_t interacted = 0;  // casters the path had interacted with (scattered AOVs)
 };
 using ContributionList = std::vector<LayerContribution>;
 

@@ -1,5 +1,6 @@
 #include "core/integrator/path_tracer.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/materials/bsdf.h"
@@ -97,8 +98,8 @@ void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const Cast
     stats.density_lookups += ts.density_lookups;
 }
 
-void PathTracer::distribute(const Rgb& value, uint32_t m, const ShadowResult& sr,
-                            ContributionList& out) const {
+void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted,
+                            const ShadowResult& sr, ContributionList& out) const {
     // Only the layers M ⊆ C ⊆ M ∪ F are non-zero: 2^|F| of them, never 2^N.
     const int f = sr.num_partial;
     for (uint32_t s = 0; s < (1u << f); ++s) {
@@ -112,13 +113,13 @@ void PathTracer::distribute(const Rgb& value, uint32_t m, const ShadowResult& sr
                 w *= sr.partial_alpha[i];
             }
         }
-        if (w > 0) out.push_back({mask, value * w});
+        if (w > 0) out.push_back({mask, value * w, interacted});
     }
 }
 
 template <class F, class P>
 void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs,
-                              const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
+                              bool tracking, const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
                               const P& pdf, ContributionList& out) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
@@ -132,11 +133,15 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterS
     const Vec3 origin = is_black(offset_n) ? p : offset_origin(p, offset_n, ls.wi);
     const float dist = std::isinf(ls.dist) ? kInfinity : length(p + ls.wi * ls.dist - origin);
     ShadowResult sr;
-    shadow_ray(origin, ls.wi, dist, cs, sampler.rng(), stats, &sr);
+    // Before the first catcher vertex casters are ordinary objects: they attenuate like any
+    // other (treat them as interacted) and the light goes to the main image.
+    const CasterState ordinary{0, ~0u};
+    shadow_ray(origin, ls.wi, dist, tracking ? cs : ordinary, sampler.rng(), stats, &sr);
     if (sr.common <= 0) return;
     const float light_pdf = ls.pdf * light_select_pmf();
     const float w = light.is_delta() ? 1.0f : power_heuristic(light_pdf, pdf(ls.wi));
-    distribute(beta * fv * ls.li * (sr.common * w / light_pdf), cs.skipped | sr.zero, sr, out);
+    distribute(beta * fv * ls.li * (sr.common * w / light_pdf), cs.skipped | sr.zero,
+               cs.interacted, sr, out);
 }
 
 PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
@@ -155,11 +160,22 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
     TrackingStats ts;
     CasterState cs;
     uint64_t ignored_media = 0; // media of skipped casters
+    // With catchers, casters are ordinary objects until the path's first vertex on a catcher
+    // (SPEC §2.4); light gathered before it goes to the main image only.
+    bool tracking = layers.catchers.empty();
+    uint32_t excluded = 0; // no self-shadow: layers containing these casters get nothing
+    // The first catcher vertex starts tracking, and is where no-self-shadow looks. (Without
+    // catchers a vertex on a caster is always an INTERACTED event, whose layers are zero anyway.)
+    auto on_vertex = [&](bool is_catcher, int caster) {
+        if (!is_catcher || tracking) return;
+        tracking = true;
+        if (caster >= 0 && (layers.no_self_shadow >> caster & 1)) excluded |= 1u << caster;
+    };
 
     // Emission reached by the path (not by a shadow ray) belongs to the layer of the casters
     // it skipped: FRESH casters were not crossed (alpha = 1) and interacted ones are out.
     auto add_emission = [&](const Rgb& v) {
-        if (!is_black(v)) out.push_back({cs.skipped, v});
+        if (!is_black(v) && !(cs.skipped & excluded)) out.push_back({cs.skipped, v, cs.interacted});
     };
     // A FRESH caster met on the camera path is skipped (transparent from now on) or interacted
     // with, each with its probability; the throughput carries the inverse.
@@ -175,7 +191,10 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
         beta /= 1 - p;
         return false;
     };
-    auto is_fresh = [&](int c) { return c >= 0 && !((cs.skipped | cs.interacted) >> c & 1); };
+    auto is_fresh = [&](int c) {
+        return tracking && c >= 0 && !((cs.skipped | cs.interacted) >> c & 1);
+    };
+    const size_t mark = out.size();
 
     for (;;) {
         SurfaceHit hit;
@@ -196,6 +215,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
         }
         if (ev.collided) {
             if (depth == 0) result.alpha = 1;
+            on_vertex(scene_.medium_catcher[ev.medium], scene_.medium_caster[ev.medium]);
             const Medium& m = media.medium(ev.medium);
             const Vec3 p = ray.at(ev.t);
             beta *= m.albedo;
@@ -203,7 +223,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             const Vec3 wo = -ray.d;
             const float g = m.g;
             direct_light(
-                p, Vec3(0.0f), cs, beta, sampler, stats,
+                p, Vec3(0.0f), cs, tracking, beta, sampler, stats,
                 [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
                 [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out);
             float pdf;
@@ -232,6 +252,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 continue;
             }
             if (depth == 0) result.alpha = 1;
+            on_vertex(obj.catcher, obj.caster);
             const Material& mat = scene_.materials[obj.material];
             const Vec3 wo_world = -ray.d;
             const Vec3 n = hit.ng;
@@ -261,7 +282,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             const Vec3 wo = frame.to_local(wo_world);
             if (!bsdf_is_delta(mat)) {
                 direct_light(
-                    p, n, cs, beta, sampler, stats,
+                    p, n, cs, tracking, beta, sampler, stats,
                     [&](const Vec3& wi) {
                         // Reject light through the geometric surface: shading normals must
                         // not leak light from behind.
@@ -290,6 +311,10 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
         }
     }
     stats.density_lookups += ts.density_lookups;
+    if (excluded)
+        out.erase(std::remove_if(out.begin() + mark, out.end(),
+                                 [&](const LayerContribution& c) { return c.mask & excluded; }),
+                  out.end());
     for (size_t i = first; i < out.size(); ++i)
         if (out[i].mask == 0) result.radiance += out[i].value;
     return result;

@@ -15,6 +15,10 @@ std::vector<std::string> frame_channel_names(const Scene& scene);
 // Part name of layer `index` (1-based): "shadow_" + the casters' names, made safe for
 // compositors (letters, digits, underscore) and unique.
 std::vector<std::string> layer_part_names(const Scene& scene);
+// Per-caster scattered AOV part names: "scattered_" + the caster's name.
+std::vector<std::string> scattered_part_names(const Scene& scene);
+// Layer indices (1-based) that are written: all, or those above the pruning threshold.
+std::vector<int> surviving_layers(const Scene& scene, const Image& image);
 // Caster names of a layer, sorted, comma-separated: the `umbra/casters` attribute.
 std::string layer_caster_list(const Scene& scene, uint32_t mask);
 

@@ -1,5 +1,6 @@
 #include "core/render/render_tile.h"
 
+#include <bit>
 #include <chrono>
 
 #include "core/film/filter.h"
@@ -19,6 +20,8 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
     const FilterSampler filter(scene.settings.filter, scene.settings.filter_radius);
     RenderStats& stats = result.stats;
     ContributionList contributions;
+    const bool scattered = layout.aovs().scattered;
+    const int zrp_ch = layout.zero_radiance_channel();
     for (int y = task.y0; y < task.y1; ++y)
         for (int x = task.x0; x < task.x1; ++x) {
             double* px =
@@ -44,7 +47,10 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                     ++stats.invalid_samples;
                     continue;
                 }
-                if (!any) ++stats.zero_radiance_paths;
+                if (!any) {
+                    ++stats.zero_radiance_paths;
+                    if (zrp_ch >= 0) px[zrp_ch] += 1;
+                }
                 for (const LayerContribution& c : contributions) {
                     const int li = layout.index(c.mask);
                     if (li < 0) continue; // a layer beyond max_order
@@ -52,6 +58,15 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                     d[0] += c.value.x;
                     d[1] += c.value.y;
                     d[2] += c.value.z;
+                    if (scattered && c.interacted) {
+                        double* g = px + layout.scattered_all_channel();
+                        g[0] += c.value.x, g[1] += c.value.y, g[2] += c.value.z;
+                        if (c.mask == 0)
+                            for (uint32_t m = c.interacted; m; m &= m - 1) {
+                                double* e = px + layout.scattered_channel(std::countr_zero(m));
+                                e[0] += c.value.x, e[1] += c.value.y, e[2] += c.value.z;
+                            }
+                    }
                 }
                 px[3] += r.alpha;
             }

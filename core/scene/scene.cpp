@@ -8,6 +8,11 @@ int Scene::find_object(const std::string& name) const {
     return -1;
 }
 
+void Scene::update_layer_layout() {
+    layer_layout = LayerLayout(int(shadow_layers.casters.size()), shadow_layers.max_order,
+                               shadow_layers.aovs, shadow_layers.disabled_layers);
+}
+
 void Scene::finalize() {
     accel = std::make_unique<Accel>();
     for (size_t i = 0; i < objects.size(); ++i) {
@@ -55,9 +60,15 @@ void Scene::finalize() {
         occluder_accel->commit();
         caster_accel->commit();
     }
-    layer_layout = LayerLayout(int(shadow_layers.casters.size()), shadow_layers.max_order);
+    update_layer_layout();
+    for (SceneObject& o : objects) o.catcher = false;
+    for (int c : shadow_layers.catchers) objects[c].catcher = true;
     medium_caster.assign(media.size(), -1);
-    for (size_t m = 0; m < media.size(); ++m) medium_caster[m] = objects[medium_object[m]].caster;
+    medium_catcher.assign(media.size(), 0);
+    for (size_t m = 0; m < media.size(); ++m) {
+        medium_caster[m] = objects[medium_object[m]].caster;
+        medium_catcher[m] = objects[medium_object[m]].catcher;
+    }
     std::vector<const Medium*> ms;
     for (const auto& m : media) ms.push_back(m.get());
     medium_set = std::make_unique<MediumSet>(std::move(ms));

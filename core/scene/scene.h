@@ -31,6 +31,12 @@ struct ShadowLayerSettings {
     std::vector<int> casters;            // object indices, in caster order
     std::vector<float> skip_probability; // per caster, in (0, 1)
     int max_order = 0;                   // 0: every order
+    std::vector<int> catchers;           // object indices; empty: measure over the sensor
+    uint32_t no_self_shadow = 0;         // caster bit mask
+    float prune_threshold = 0;           // relative to the main image's energy; 0: off
+    int bootstrap_spp = 0;               // 0: no bootstrap pass
+    AovSettings aovs;
+    std::vector<uint32_t> disabled_layers; // set by a bootstrap pass
 };
 
 enum class ObjectKind { Surface, Medium };
@@ -45,6 +51,7 @@ struct SceneObject {
     Sphere sphere;
     int area_light = -1; // index into Scene::lights for emissive surfaces
     int caster = -1;     // caster index, or -1 (set by finalize)
+    bool catcher = false;  // set by finalize
 };
 
 struct Scene {
@@ -64,7 +71,10 @@ struct Scene {
     std::unique_ptr<MediumSet> medium_set;
     ShadowLayerSettings shadow_layers;
     LayerLayout layer_layout;       // from shadow_layers (set by finalize)
-    std::vector<int> medium_caster; // media index -> caster index or -1 (set by finalize)
+    std::vector<int> medium_caster;   // media index -> caster index or -1 (set by finalize)
+    std::vector<char> medium_catcher; // media index -> is a catcher (set by finalize)
+    // Rebuilds the layer layout (after a bootstrap pass disabled layers, say).
+    void update_layer_layout();
 
     int find_object(const std::string& name) const;
     // Builds the Embree scene, area-light tables and the medium set. Called once after loading.

@@ -31,6 +31,7 @@ private:
         float skip_probability;
     };
     std::vector<CasterRef> casters_;
+    std::vector<std::pair<std::string, std::string>> catcher_names_, no_self_shadow_names_;
     std::map<std::string, int> material_names_;
     std::map<std::string, std::string> used_names_; // object/light name -> JSON path
 
@@ -401,7 +402,29 @@ void Loader::read_light(const JsonNode& n) {
 }
 
 void Loader::read_shadow_layers(const JsonNode& n) {
-    n.allow({"casters", "skip_probability", "max_order"});
+    n.allow({"casters", "skip_probability", "max_order", "catchers", "no_self_shadow",
+             "prune_threshold", "bootstrap_spp", "aovs"});
+    ShadowLayerSettings& sl = scene_->shadow_layers;
+    sl.prune_threshold = float(n.number_or("prune_threshold", 0, 0, 1));
+    sl.bootstrap_spp = n.integer_or("bootstrap_spp", 0, 0, 1 << 16);
+    auto names = [&](const char* key, std::vector<std::pair<std::string, std::string>>& out) {
+        if (auto a = n.get(key)) {
+            a->expect_array();
+            for (size_t i = 0; i < a->size(); ++i) out.push_back({(*a)[i].string(), (*a)[i].path()});
+        }
+    };
+    names("catchers", catcher_names_);
+    names("no_self_shadow", no_self_shadow_names_);
+    if (auto a = n.get("aovs")) {
+        a->expect_array();
+        for (size_t i = 0; i < a->size(); ++i) {
+            const std::string v = (*a)[i].string();
+            if (v == "shadow_ratio") sl.aovs.shadow_ratio = true;
+            else if (v == "scattered") sl.aovs.scattered = true;
+            else if (v == "zero_radiance") sl.aovs.zero_radiance = true;
+            else (*a)[i].fail("unknown AOV '" + v + "'; allowed: shadow_ratio, scattered, zero_radiance");
+        }
+    }
     const float p = float(n.number_or("skip_probability", 0.5, 0.01, 0.99));
     scene_->shadow_layers.max_order = n.integer_or("max_order", 0, 0, kMaxCasters);
     if (auto cs = n.get("casters")) {
@@ -454,6 +477,8 @@ void Loader::apply_edits() {
         scene_->objects.erase(scene_->objects.begin() + i);
         // A removed object is no caster any more: `--remove smoke` is the reference render.
         std::erase_if(casters_, [&](const CasterRef& c) { return c.name == name; });
+        std::erase_if(catcher_names_, [&](const auto& c) { return c.first == name; });
+        std::erase_if(no_self_shadow_names_, [&](const auto& c) { return c.first == name; });
         for (int& mo : scene_->medium_object)
             if (mo > i) --mo;
     }
@@ -474,6 +499,19 @@ void Loader::resolve_casters() {
             throw SceneError(name_ + ": " + where + ": caster '" + c.name + "' is listed twice");
         sl.casters.push_back(i);
         sl.skip_probability.push_back(c.skip_probability);
+    }
+    for (const auto& [name, path] : catcher_names_) {
+        const int i = scene_->find_object(name);
+        if (i < 0) throw SceneError(name_ + ": " + path + ": no object named '" + name + "'");
+        sl.catchers.push_back(i);
+    }
+    for (const auto& [name, path] : no_self_shadow_names_) {
+        const int i = scene_->find_object(name);
+        const auto it = std::find(sl.casters.begin(), sl.casters.end(), i);
+        if (i < 0) throw SceneError(name_ + ": " + path + ": no object named '" + name + "'");
+        if (it == sl.casters.end())
+            throw SceneError(name_ + ": " + path + ": '" + name + "' is not a caster");
+        sl.no_self_shadow |= 1u << (it - sl.casters.begin());
     }
     if (sl.casters.size() > size_t(kMaxCasters))
         throw SceneError(name_ + ": at most " + std::to_string(kMaxCasters) +
