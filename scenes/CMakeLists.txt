@@ -9,4 +9,12 @@ add_custom_command(
   COMMAND make_smoke --out ${CORNELL_SMOKE_VDB} --kind plume --res 96 --seed 7
   DEPENDS make_smoke
   COMMENT "Generating the Cornell smoke plume (OpenVDB)")
-add_custom_target(scene_assets ALL DEPENDS ${CORNELL_SMOKE_VDB})
+add_executable(make_knot_mesh tools/make_knot_mesh.cpp)
+
+set(DRAGON_MESH ${CMAKE_CURRENT_SOURCE_DIR}/dragon-medium/knot.obj)
+add_custom_command(
+  OUTPUT ${DRAGON_MESH}
+  COMMAND make_knot_mesh --out ${DRAGON_MESH} --p 2 --q 3 --segments 240 --sides 20 --radius 0.13
+  DEPENDS make_knot_mesh
+  COMMENT "Generating the closed knot mesh of dragon-medium")
+add_custom_target(scene_assets ALL DEPENDS ${CORNELL_SMOKE_VDB} ${DRAGON_MESH})
