@@ -20,23 +20,33 @@ std::vector<TileTask> make_tile_tasks(int frame, int x0, int y0, int x1, int y1,
     return tasks;
 }
 
-FrameBuffer::FrameBuffer(int width, int height, int channels)
-    : width_(width), height_(height), channels_(channels),
-      sums_(size_t(width) * height * channels, 0.0), counts_(size_t(width) * height, 0) {}
+FrameBuffer::FrameBuffer(int width, int height, int channels, int num_layers)
+    : width_(width), height_(height), channels_(channels), num_layers_(num_layers),
+      base_channels_(channels - 3 * num_layers),
+      sums_(size_t(width) * height * (channels - 3 * num_layers), 0.0),
+      counts_(size_t(width) * height, 0) {}
 
 void FrameBuffer::merge(const TileResult& tile) {
     const TileTask& t = tile.task;
-    if (tile.channels != channels_ || t.x0 < 0 || t.y0 < 0 || t.x1 > width_ || t.y1 > height_ ||
-        tile.sums.size() != size_t(t.width()) * t.height() * channels_)
+    const size_t px_count = size_t(t.width()) * t.height();
+    if (tile.channels != channels_ || tile.num_layers != num_layers_ || t.x0 < 0 || t.y0 < 0 ||
+        t.x1 > width_ || t.y1 > height_ || tile.base_channels != base_channels_ ||
+        tile.base_channels < 4 || tile.sums.size() != px_count * tile.base_channels ||
+        tile.layer_begin.size() != px_count + 1 || tile.layer_begin.back() != tile.layers.size())
         throw std::invalid_argument("tile result does not fit the frame");
+    for (const LayerSum& l : tile.layers)
+        if (l.layer < 1 || int(l.layer) > num_layers_)
+            throw std::invalid_argument("tile result names a layer the frame lacks");
     const uint32_t n = uint32_t(t.sample_end - t.sample_begin);
     for (int y = t.y0; y < t.y1; ++y)
         for (int x = t.x0; x < t.x1; ++x) {
-            const size_t src = (size_t(y - t.y0) * t.width() + (x - t.x0)) * channels_;
-            const size_t dst = (size_t(y) * width_ + x) * channels_;
-            for (int c = 0; c < channels_; ++c) sums_[dst + c] += tile.sums[src + c];
+            const size_t p = size_t(y - t.y0) * t.width() + (x - t.x0);
+            const double* src = &tile.sums[p * base_channels_];
+            double* dst = &sums_[(size_t(y) * width_ + x) * base_channels_];
+            for (int c = 0; c < base_channels_; ++c) dst[c] += src[c];
             counts_[size_t(y) * width_ + x] += n;
         }
+    if (!tile.layers.empty()) chunks_.push_back({t, tile.layer_begin, tile.layers});
     stats_.add(tile.stats);
 }
 
@@ -46,13 +56,32 @@ Image FrameBuffer::resolve(std::vector<std::string> channel_names) const {
     Image img;
     img.width = width_, img.height = height_;
     img.channel_names = std::move(channel_names);
-    img.data.resize(sums_.size());
+    img.data.assign(size_t(width_) * height_ * channels_, 0.0f);
+    const int layer_end = 4 + 3 * num_layers_;  // frame channels after the layers: AOVs
     for (size_t p = 0; p < counts_.size(); ++p) {
         const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
-        for (int c = 0; c < channels_; ++c)
-            img.data[p * channels_ + c] = float(sums_[p * channels_ + c] * inv);
+        float* out = &img.data[p * channels_];
+        const double* b = &sums_[p * base_channels_];
+        for (int c = 0; c < 4; ++c) out[c] = float(b[c] * inv);
+        for (int c = 4; c < base_channels_; ++c) out[layer_end + c - 4] = float(b[c] * inv);
+    }
+    for (const SparseChunk& ch : chunks_) {
+        const TileTask& t = ch.task;
+        for (int y = t.y0; y < t.y1; ++y)
+            for (int x = t.x0; x < t.x1; ++x) {
+                const size_t lp = size_t(y - t.y0) * t.width() + (x - t.x0);
+                const size_t p = size_t(y) * width_ + x;
+                const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
+                float* out = &img.data[p * channels_];
+                for (uint32_t e = ch.layer_begin[lp]; e < ch.layer_begin[lp + 1]; ++e) {
+                    const LayerSum& l = ch.layers[e];
+                    float* d = out + 4 + 3 * (l.layer - 1);
+                    // Chunks of one pixel come from disjoint sample ranges: add their means.
+                    for (int c = 0; c < 3; ++c) d[c] += float(l.rgb[c] * inv);
+                }
+            }
     }
     return img;
 }
 
-} // namespace umbra
+}  // namespace umbra

@@ -19,7 +19,9 @@ struct Image {
 // order in which tiles arrive never changes the result.
 class FrameBuffer {
 public:
-    FrameBuffer(int width, int height, int channels);
+    // `num_layers` of the `channels` are shadow layers (3 each, after main R, G, B, A): they are
+    // kept sparse, as the tiles delivered them, and made dense only by resolve().
+    FrameBuffer(int width, int height, int channels, int num_layers = 0);
     void merge(const TileResult& tile);
     // Divides each pixel's sums by its sample count.
     Image resolve(std::vector<std::string> channel_names) const;
@@ -28,9 +30,15 @@ public:
     int height() const { return height_; }
 
 private:
-    int width_, height_, channels_;
-    std::vector<double> sums_;
+    struct SparseChunk {
+        TileTask task;
+        std::vector<uint32_t> layer_begin;
+        std::vector<LayerSum> layers;
+    };
+    int width_, height_, channels_, num_layers_, base_channels_;
+    std::vector<double> sums_;  // main + AOV channels, dense
     std::vector<uint32_t> counts_;
+    std::vector<SparseChunk> chunks_;
     RenderStats stats_;
 };
 

@@ -35,10 +35,22 @@ struct RenderStats {
 // Channel layout of sums: the main image's R, G, B, A.
 constexpr int kMainChannels = 4;
 
+// Per-pixel sum of one shadow layer. Layers are stored sparsely: a pixel lists only the layers
+// its samples touched, which with many casters is a small fraction of the 2^N - 1 (and what
+// keeps a 1023-layer tile small in memory and on the wire).
+struct LayerSum {
+    uint32_t layer; // dense layer index (1-based)
+    double rgb[3];
+};
+
 struct TileResult {
     TileTask task;
-    int channels = kMainChannels;
-    std::vector<double> sums; // ((y - y0) * width + (x - x0)) * channels + c
+    int channels = kMainChannels;      // channels of the whole frame (for validation)
+    int num_layers = 0;                // shadow layers of the frame
+    int base_channels = kMainChannels; // main R, G, B, A, then the AOV channels
+    std::vector<double> sums;          // ((y - y0) * width + (x - x0)) * base_channels + c
+    std::vector<uint32_t> layer_begin; // per pixel, into `layers`; one extra entry at the end
+    std::vector<LayerSum> layers;
     RenderStats stats;
 };
 

@@ -46,8 +46,13 @@ void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
     }
     const fs::path dest(path);
     const fs::path dir = dest.has_parent_path() ? dest.parent_path() : fs::path(".");
-    const std::string tmp =
-        (dir / ("." + dest.filename().string() + ".tmp-" + std::to_string(::getpid()))).string();
+    // A hidden name in the same folder, so the final rename stays on one filesystem. (Built by
+    // append: GCC 12 warns, falsely, on "." + string under -Wrestrict.)
+    std::string tmp_name = ".";
+    tmp_name += dest.filename().string();
+    tmp_name += ".tmp-";
+    tmp_name += std::to_string(::getpid());
+    const std::string tmp = (dir / tmp_name).string();
     try {
         {
             Imf::MultiPartOutputFile file(tmp.c_str(), headers.data(), int(headers.size()));

@@ -17,7 +17,8 @@ FrameBuffer render_frame(const Scene& scene, const FrameOptions& options) {
     const std::vector<TileTask> tasks =
         make_tile_tasks(options.frame, cam.crop_x0, cam.crop_y0, cam.crop_x1, cam.crop_y1,
                         std::max(1, options.tile_size), scene.settings.spp);
-    FrameBuffer fb(cam.width, cam.height, scene.layer_layout.channels());
+    FrameBuffer fb(cam.width, cam.height, scene.layer_layout.channels(),
+                   scene.layer_layout.num_layers());
     std::mutex mu;
     size_t done = 0;
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);

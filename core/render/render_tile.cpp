@@ -1,6 +1,7 @@
 #include "core/render/render_tile.h"
 
 #include <bit>
+#include <algorithm>
 #include <chrono>
 
 #include "core/film/filter.h"
@@ -15,7 +16,16 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
     TileResult result;
     result.task = task;
     result.channels = layout.channels();
-    result.sums.assign(size_t(task.width()) * task.height() * result.channels, 0.0);
+    result.num_layers = layout.num_layers();
+    const int base = result.channels - 3 * result.num_layers;  // main RGBA + AOVs
+    result.base_channels = base;
+    const size_t px_count = size_t(task.width()) * task.height();
+    result.sums.assign(px_count * base, 0.0);
+    result.layer_begin.reserve(px_count + 1);
+    // One pixel's layer sums, dense while the pixel is rendered; only touched slots are emitted
+    // and cleared, so the cost follows the layers a pixel meets, not 2^N.
+    std::vector<double> layer_px(size_t(3) * (result.num_layers + 1), 0.0);
+    std::vector<uint32_t> touched;
     const PathTracer tracer(scene);
     const FilterSampler filter(scene.settings.filter, scene.settings.filter_radius);
     RenderStats& stats = result.stats;
@@ -24,9 +34,9 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
     const int zrp_ch = layout.zero_radiance_channel();
     for (int y = task.y0; y < task.y1; ++y)
         for (int x = task.x0; x < task.x1; ++x) {
-            double* px =
-                &result
-                     .sums[(size_t(y - task.y0) * task.width() + (x - task.x0)) * result.channels];
+            double* px = &result.sums[(size_t(y - task.y0) * task.width() + (x - task.x0)) * base];
+            // AOV channel c of the frame is base channel c - 3 * layers of the tile.
+            double* aov = px - 3 * result.num_layers;
             for (int s = task.sample_begin; s < task.sample_end; ++s) {
                 Sampler sampler({scene.settings.seed, task.frame, x, y, uint32_t(s)});
                 const Vec2 off = filter.sample(sampler.get2d());
@@ -49,28 +59,45 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                 }
                 if (!any) {
                     ++stats.zero_radiance_paths;
-                    if (zrp_ch >= 0) px[zrp_ch] += 1;
+                    if (zrp_ch >= 0) aov[zrp_ch] += 1;
                 }
                 for (const LayerContribution& c : contributions) {
                     const int li = layout.index(c.mask);
                     if (li < 0) continue; // a layer beyond max_order
-                    double* d = px + LayerLayout::channel(li);
+                    double* d = px;
+                    if (li > 0) {
+                        d = &layer_px[3 * li];
+                        if (d[0] == 0 && d[1] == 0 && d[2] == 0) {
+                            if (std::find(touched.begin(), touched.end(), uint32_t(li)) == touched.end())
+                                touched.push_back(uint32_t(li));
+                        }
+                    }
                     d[0] += c.value.x;
                     d[1] += c.value.y;
                     d[2] += c.value.z;
                     if (scattered && c.interacted) {
-                        double* g = px + layout.scattered_all_channel();
+                        double* g = aov + layout.scattered_all_channel();
                         g[0] += c.value.x, g[1] += c.value.y, g[2] += c.value.z;
                         if (c.mask == 0)
                             for (uint32_t m = c.interacted; m; m &= m - 1) {
-                                double* e = px + layout.scattered_channel(std::countr_zero(m));
+                                double* e = aov + layout.scattered_channel(std::countr_zero(m));
                                 e[0] += c.value.x, e[1] += c.value.y, e[2] += c.value.z;
                             }
                     }
                 }
                 px[3] += r.alpha;
             }
+            // Emit the pixel's layers in layer order (deterministic output) and clear them.
+            result.layer_begin.push_back(uint32_t(result.layers.size()));
+            std::sort(touched.begin(), touched.end());
+            for (uint32_t li : touched) {
+                double* d = &layer_px[3 * li];
+                result.layers.push_back({li, {d[0], d[1], d[2]}});
+                d[0] = d[1] = d[2] = 0;
+            }
+            touched.clear();
         }
+    result.layer_begin.push_back(uint32_t(result.layers.size()));
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
 }
