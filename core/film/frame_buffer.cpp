@@ -57,7 +57,7 @@ Image FrameBuffer::resolve(std::vector<std::string> channel_names) const {
     img.width = width_, img.height = height_;
     img.channel_names = std::move(channel_names);
     img.data.assign(size_t(width_) * height_ * channels_, 0.0f);
-    const int layer_end = 4 + 3 * num_layers_;  // frame channels after the layers: AOVs
+    const int layer_end = 4 + 3 * num_layers_; // frame channels after the layers: AOVs
     for (size_t p = 0; p < counts_.size(); ++p) {
         const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
         float* out = &img.data[p * channels_];
@@ -84,4 +84,4 @@ Image FrameBuffer::resolve(std::vector<std::string> channel_names) const {
     return img;
 }
 
-}  // namespace umbra
+} // namespace umbra

@@ -36,7 +36,7 @@ private:
         std::vector<LayerSum> layers;
     };
     int width_, height_, channels_, num_layers_, base_channels_;
-    std::vector<double> sums_;  // main + AOV channels, dense
+    std::vector<double> sums_; // main + AOV channels, dense
     std::vector<uint32_t> counts_;
     std::vector<SparseChunk> chunks_;
     RenderStats stats_;

@@ -1,5 +1,6 @@
 #include "core/geometry/accel.h"
 
+#include <cstdint>
 #include <embree3/rtcore.h>
 #include <mutex>
 #include <stdexcept>
@@ -23,6 +24,31 @@ RTCDevice shared_device() {
         rtcSetDeviceErrorFunction(device, embree_error, nullptr);
     });
     return device;
+}
+
+// An intersect context that carries which casters to pass through and collects those crossed.
+struct CasterContext {
+    RTCIntersectContext base; // first: Embree hands filters a pointer to it
+    uint32_t pass_through = 0;
+    uint32_t crossed = 0;
+};
+
+void caster_filter(const RTCFilterFunctionNArguments* args) {
+    auto* ctx = reinterpret_cast<CasterContext*>(args->context);
+    const int caster = int(reinterpret_cast<intptr_t>(args->geometryUserPtr));
+    if (!(ctx->pass_through >> caster & 1)) return; // a blocker like any other surface
+    for (unsigned i = 0; i < args->N; ++i)
+        if (args->valid[i] == -1) {
+            ctx->crossed |= 1u << caster;
+            args->valid[i] = 0; // reject the hit: traversal goes on behind it
+        }
+}
+
+void attach_caster_filter(RTCGeometry g, int caster) {
+    if (caster < 0) return;
+    rtcSetGeometryUserData(g, reinterpret_cast<void*>(intptr_t(caster)));
+    rtcSetGeometryIntersectFilterFunction(g, caster_filter);
+    rtcSetGeometryOccludedFilterFunction(g, caster_filter);
 }
 
 } // namespace
@@ -52,7 +78,7 @@ Accel::~Accel() {
     if (impl_->scene) rtcReleaseScene(impl_->scene);
 }
 
-void Accel::add_mesh(const TriangleMesh& mesh, int object) {
+void Accel::add_mesh(const TriangleMesh& mesh, int object, int caster) {
     RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree may read 16 bytes past the last vertex with SSE loads; Vec3 arrays from std::vector
     // are followed by allocator slack in practice, but copy into padded buffers to be safe.
@@ -67,18 +93,20 @@ void Accel::add_mesh(const TriangleMesh& mesh, int object) {
         rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
                                 mesh.triangle_count()));
     for (size_t i = 0; i < mesh.indices.size(); ++i) ib[i] = mesh.indices[i];
+    attach_caster_filter(g, caster);
     rtcCommitGeometry(g);
     const unsigned id = rtcAttachGeometry(impl_->scene, g);
     rtcReleaseGeometry(g);
     impl_->record(id, {object, &mesh, {}});
 }
 
-void Accel::add_sphere(const Sphere& sphere, int object) {
+void Accel::add_sphere(const Sphere& sphere, int object, int caster) {
     RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_SPHERE_POINT);
     float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
         g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), 1));
     vb[0] = sphere.center.x, vb[1] = sphere.center.y, vb[2] = sphere.center.z;
     vb[3] = sphere.radius;
+    attach_caster_filter(g, caster);
     rtcCommitGeometry(g);
     const unsigned id = rtcAttachGeometry(impl_->scene, g);
     rtcReleaseGeometry(g);
@@ -100,15 +128,17 @@ static void fill_ray(RTCRay& r, const Ray& ray, float tmin, float tmax) {
     r.flags = 0;
 }
 
-bool Accel::intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit) const {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
+bool Accel::intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit,
+                      uint32_t pass_through) const {
+    CasterContext cc;
+    rtcInitIntersectContext(&cc.base);
+    cc.pass_through = pass_through;
     RTCRayHit rh;
     fill_ray(rh.ray, ray, tmin, tmax);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(impl_->scene, &ctx, &rh);
+    rtcIntersect1(impl_->scene, &cc.base, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     hit->t = rh.ray.tfar;
     const Impl::Geom& g = impl_->geoms[rh.hit.geomID];
@@ -126,12 +156,15 @@ bool Accel::intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit) c
     return true;
 }
 
-bool Accel::occluded(const Ray& ray, float tmin, float tmax) const {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
+bool Accel::occluded(const Ray& ray, float tmin, float tmax, uint32_t pass_through,
+                     uint32_t* crossed) const {
+    CasterContext cc;
+    rtcInitIntersectContext(&cc.base);
+    cc.pass_through = pass_through;
     RTCRay r;
     fill_ray(r, ray, tmin, tmax);
-    rtcOccluded1(impl_->scene, &ctx, &r);
+    rtcOccluded1(impl_->scene, &cc.base, &r);
+    if (crossed) *crossed |= cc.crossed;
     return r.tfar < 0; // Embree sets tfar to -inf on a hit
 }
 

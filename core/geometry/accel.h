@@ -22,15 +22,20 @@ public:
     Accel(const Accel&) = delete;
     Accel& operator=(const Accel&) = delete;
 
-    // The mesh must outlive the Accel (Embree shares its buffers).
-    void add_mesh(const TriangleMesh& mesh, int object);
-    void add_sphere(const Sphere& sphere, int object);
+    // The mesh must outlive the Accel. `caster` (an index < 32, or -1) marks shadow casters:
+    // queries can then pass through chosen casters in one traversal (Embree filter functions)
+    // instead of being restarted at every caster surface.
+    void add_mesh(const TriangleMesh& mesh, int object, int caster = -1);
+    void add_sphere(const Sphere& sphere, int object, int caster = -1);
     void commit();
 
-    // Closest hit with t in (tmin, tmax).
-    bool intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit) const;
-    // Any hit with t in (tmin, tmax).
-    bool occluded(const Ray& ray, float tmin, float tmax) const;
+    // Closest hit with t in (tmin, tmax), ignoring casters whose bit is set in `pass_through`.
+    bool intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit,
+                   uint32_t pass_through = 0) const;
+    // Any hit with t in (tmin, tmax) other than casters in `pass_through`; the casters passed
+    // through on the way are OR-ed into `*crossed` (complete only when nothing blocks).
+    bool occluded(const Ray& ray, float tmin, float tmax, uint32_t pass_through = 0,
+                  uint32_t* crossed = nullptr) const;
 
 private:
     struct Impl;

@@ -16,10 +16,6 @@ Vec3 offset_origin(const Vec3& p, const Vec3& n, const Vec3& dir) {
     return p + n * (dot(n, dir) >= 0 ? eps : -eps);
 }
 
-float next_t(float t) {
-    return t * (1 + 1e-6f) + 1e-5f;
-}
-
 } // namespace
 
 PathTracer::PathTracer(const Scene& scene)
@@ -33,14 +29,9 @@ PathTracer::PathTracer(const Scene& scene)
 
 bool PathTracer::intersect(const Ray& ray, uint32_t skipped, RenderStats& stats,
                            SurfaceHit* hit) const {
-    float tmin = 0;
-    for (;;) {
-        ++stats.rays;
-        if (!scene_.accel->intersect(ray, tmin, kInfinity, hit)) return false;
-        const int c = scene_.objects[hit->object].caster;
-        if (c < 0 || !(skipped >> c & 1)) return true;
-        tmin = next_t(hit->t); // a skipped caster is transparent for the rest of the path
-    }
+    ++stats.rays;
+    // A skipped caster is transparent for the rest of the path.
+    return scene_.accel->intersect(ray, 0.0f, kInfinity, hit, skipped);
 }
 
 void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs,
@@ -50,28 +41,17 @@ void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const Cast
     r->common = 1;
     r->zero = 0;
     r->num_partial = 0;
-    const Accel* occluders = scene_.caster_accel ? scene_.occluder_accel.get() : scene_.accel.get();
+    // One traversal: skipped and FRESH casters are passed through (the FRESH ones crossed have
+    // a_c = 0), anything else blocks, interacted casters included.
+    const uint32_t all = num_casters_ ? uint32_t((uint64_t(1) << num_casters_) - 1) : 0u;
+    const uint32_t fresh = all & ~(cs.skipped | cs.interacted);
+    uint32_t crossed = 0;
     ++stats.shadow_rays;
-    if (occluders->occluded(ray, 0.0f, tmax)) {
+    if (scene_.accel->occluded(ray, 0.0f, tmax, cs.skipped | fresh, &crossed)) {
         r->common = 0;
         return;
     }
-    if (scene_.caster_accel) {
-        // Walk the solid casters on the segment: each lets it through or records a loss.
-        float t = 0;
-        SurfaceHit hit;
-        for (;;) {
-            ++stats.shadow_rays;
-            if (!scene_.caster_accel->intersect(ray, t, tmax, &hit)) break;
-            const int c = scene_.objects[hit.object].caster;
-            if (cs.interacted >> c & 1) {
-                r->common = 0;
-                return;
-            }
-            if (!(cs.skipped >> c & 1)) r->zero |= 1u << c; // a FRESH solid caster: a_c = 0
-            t = next_t(hit.t);
-        }
-    }
+    r->zero = crossed & fresh;
     const MediumSet& ms = *scene_.medium_set;
     if (ms.size() == 0) return;
     const float seg = std::isinf(dist) ? 1e30f : tmax;
@@ -119,8 +99,8 @@ void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted,
 
 template <class F, class P>
 void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs,
-                              bool tracking, const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
-                              const P& pdf, ContributionList& out) const {
+                              bool tracking, const Rgb& beta, Sampler& sampler, RenderStats& stats,
+                              const F& f, const P& pdf, ContributionList& out) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
     const size_t n = scene_.lights.size();
@@ -140,8 +120,8 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterS
     if (sr.common <= 0) return;
     const float light_pdf = ls.pdf * light_select_pmf();
     const float w = light.is_delta() ? 1.0f : power_heuristic(light_pdf, pdf(ls.wi));
-    distribute(beta * fv * ls.li * (sr.common * w / light_pdf), cs.skipped | sr.zero,
-               cs.interacted, sr, out);
+    distribute(beta * fv * ls.li * (sr.common * w / light_pdf), cs.skipped | sr.zero, cs.interacted,
+               sr, out);
 }
 
 PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
@@ -160,6 +140,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
     TrackingStats ts;
     CasterState cs;
     uint64_t ignored_media = 0; // media of skipped casters
+    float choice_weight = 1;    // product of the 1/p and 1/(1-p) factors in beta
     // With catchers, casters are ordinary objects until the path's first vertex on a catcher
     // (SPEC §2.4); light gathered before it goes to the main image only.
     bool tracking = layers.catchers.empty();
@@ -185,10 +166,12 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             cs.skipped |= 1u << c;
             ignored_media |= caster_media_of_[c];
             beta /= p;
+            choice_weight /= p;
             return true;
         }
         cs.interacted |= 1u << c;
         beta /= 1 - p;
+        choice_weight /= 1 - p;
         return false;
     };
     auto is_fresh = [&](int c) {
@@ -305,7 +288,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
         if (is_black(beta)) break;
         // Russian roulette on the throughput, after a few events.
         if (depth >= settings.rr_depth) {
-            const float q = std::max(0.05f, 1 - max_component(beta));
+            // On the physical throughput: the skip/interact weights (2x each at p = 1/2) must not
+            // keep paths alive longer than in a standard render.
+            const float q = std::max(0.05f, 1 - max_component(beta) / choice_weight);
             if (rng.uniform() < q) break;
             beta /= 1 - q;
         }

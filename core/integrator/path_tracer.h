@@ -41,9 +41,8 @@ private:
     template <class F, class P>
     // `tracking`: false before the first catcher vertex (casters are then ordinary objects).
     void direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs, bool tracking,
-                      const Rgb& beta,
-                      Sampler& sampler, RenderStats& stats, const F& f, const P& pdf,
-                      ContributionList& out) const;
+                      const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
+                      const P& pdf, ContributionList& out) const;
     // Traces the shadow segment from p along d for dist (infinity: to a distant light).
     void shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs, Pcg32& rng,
                     RenderStats& stats, ShadowResult* r) const;

@@ -11,7 +11,7 @@ int bootstrap_prune_layers(Scene& scene, int threads) {
         return 0;
     const RenderSettings saved = scene.settings;
     scene.settings.spp = sl.bootstrap_spp;
-    scene.settings.seed = saved.seed ^ 0xb0075742a9ull;  // independent of the full render's samples
+    scene.settings.seed = saved.seed ^ 0xb0075742a9ull; // independent of the full render's samples
     FrameOptions fo;
     fo.threads = threads;
     const Image img = render_frame(scene, fo).resolve(frame_channel_names(scene));
@@ -31,4 +31,4 @@ int bootstrap_prune_layers(Scene& scene, int threads) {
     return disabled;
 }
 
-}  // namespace umbra
+} // namespace umbra

@@ -1,7 +1,7 @@
 #include "core/render/render_tile.h"
 
-#include <bit>
 #include <algorithm>
+#include <bit>
 #include <chrono>
 
 #include "core/film/filter.h"
@@ -17,7 +17,7 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
     result.task = task;
     result.channels = layout.channels();
     result.num_layers = layout.num_layers();
-    const int base = result.channels - 3 * result.num_layers;  // main RGBA + AOVs
+    const int base = result.channels - 3 * result.num_layers; // main RGBA + AOVs
     result.base_channels = base;
     const size_t px_count = size_t(task.width()) * task.height();
     result.sums.assign(px_count * base, 0.0);
@@ -68,7 +68,8 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                     if (li > 0) {
                         d = &layer_px[3 * li];
                         if (d[0] == 0 && d[1] == 0 && d[2] == 0) {
-                            if (std::find(touched.begin(), touched.end(), uint32_t(li)) == touched.end())
+                            if (std::find(touched.begin(), touched.end(), uint32_t(li)) ==
+                                touched.end())
                                 touched.push_back(uint32_t(li));
                         }
                     }

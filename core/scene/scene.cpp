@@ -14,14 +14,17 @@ void Scene::update_layer_layout() {
 }
 
 void Scene::finalize() {
+    for (SceneObject& o : objects) o.caster = -1;
+    for (size_t c = 0; c < shadow_layers.casters.size(); ++c)
+        objects[shadow_layers.casters[c]].caster = int(c);
     accel = std::make_unique<Accel>();
     for (size_t i = 0; i < objects.size(); ++i) {
         SceneObject& o = objects[i];
         if (o.kind != ObjectKind::Surface) continue;
         if (o.is_sphere)
-            accel->add_sphere(o.sphere, int(i));
+            accel->add_sphere(o.sphere, int(i), o.caster);
         else
-            accel->add_mesh(*o.mesh, int(i));
+            accel->add_mesh(*o.mesh, int(i), o.caster);
         const Material& m = materials[o.material];
         if (m.type == MaterialType::Emission && !is_black(m.emission) && !o.is_sphere) {
             Light l;
@@ -37,29 +40,7 @@ void Scene::finalize() {
         }
     }
     accel->commit();
-    for (SceneObject& o : objects) o.caster = -1;
-    for (size_t c = 0; c < shadow_layers.casters.size(); ++c)
-        objects[shadow_layers.casters[c]].caster = int(c);
-    occluder_accel.reset();
-    caster_accel.reset();
-    bool solid_casters = false;
-    for (const SceneObject& o : objects)
-        solid_casters |= o.caster >= 0 && o.kind == ObjectKind::Surface;
-    if (solid_casters) {
-        occluder_accel = std::make_unique<Accel>();
-        caster_accel = std::make_unique<Accel>();
-        for (size_t i = 0; i < objects.size(); ++i) {
-            const SceneObject& o = objects[i];
-            if (o.kind != ObjectKind::Surface) continue;
-            Accel& a = o.caster >= 0 ? *caster_accel : *occluder_accel;
-            if (o.is_sphere)
-                a.add_sphere(o.sphere, int(i));
-            else
-                a.add_mesh(*o.mesh, int(i));
-        }
-        occluder_accel->commit();
-        caster_accel->commit();
-    }
+
     update_layer_layout();
     for (SceneObject& o : objects) o.catcher = false;
     for (int c : shadow_layers.catchers) objects[c].catcher = true;

@@ -49,9 +49,9 @@ struct SceneObject {
     std::unique_ptr<TriangleMesh> mesh; // triangle surfaces (world space)
     bool is_sphere = false;
     Sphere sphere;
-    int area_light = -1; // index into Scene::lights for emissive surfaces
-    int caster = -1;     // caster index, or -1 (set by finalize)
-    bool catcher = false;  // set by finalize
+    int area_light = -1;  // index into Scene::lights for emissive surfaces
+    int caster = -1;      // caster index, or -1 (set by finalize)
+    bool catcher = false; // set by finalize
 };
 
 struct Scene {
@@ -65,12 +65,9 @@ struct Scene {
     std::vector<Light> lights;
     int environment = -1; // index into lights, or -1 (black)
     std::unique_ptr<Accel> accel;
-    // With solid casters, shadow rays ask two cheaper questions instead of walking every
-    // surface: "does a non-caster block?" (any-hit) and "which casters are crossed?".
-    std::unique_ptr<Accel> occluder_accel, caster_accel;
     std::unique_ptr<MediumSet> medium_set;
     ShadowLayerSettings shadow_layers;
-    LayerLayout layer_layout;       // from shadow_layers (set by finalize)
+    LayerLayout layer_layout;         // from shadow_layers (set by finalize)
     std::vector<int> medium_caster;   // media index -> caster index or -1 (set by finalize)
     std::vector<char> medium_catcher; // media index -> is a catcher (set by finalize)
     // Rebuilds the layer layout (after a bootstrap pass disabled layers, say).
