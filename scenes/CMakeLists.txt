@@ -18,3 +18,7 @@ add_custom_command(
   DEPENDS make_knot_mesh
   COMMENT "Generating the closed knot mesh of dragon-medium")
 add_custom_target(scene_assets ALL DEPENDS ${CORNELL_SMOKE_VDB} ${DRAGON_MESH})
+
+# Pictures for docs/compositing.md (run by hand, see that page).
+add_executable(composite_examples tools/composite_examples.cpp)
+target_link_libraries(composite_examples PRIVATE umbra_core)
