@@ -23,7 +23,10 @@ TEST(CliInfo, ListsPartsCasterSetsAndEnergy) {
         0, run_command(std::string(UMBRA_CLI) + " info --json " + dir + "/f.exr 2>/dev/null", &out))
         << out;
     const auto j = nlohmann::json::parse(out);
-    ASSERT_EQ(j["parts"].size(), 4u);
+    // rgba, three layers, and the scene's shadow-ratio AOV for each layer.
+    ASSERT_EQ(j["parts"].size(), 7u);
+    EXPECT_EQ(j["parts"][4]["name"], "ratio_smoke");
+    EXPECT_EQ(j["parts"][6]["attributes"]["umbra/aov"], "shadow_ratio");
     EXPECT_EQ(j["parts"][0]["name"], "rgba");
     EXPECT_EQ(j["parts"][1]["casters"], "smoke");
     EXPECT_EQ(j["parts"][2]["casters"], "tall_box");

@@ -43,9 +43,10 @@ TEST(Determinism, CliRendersAreBitIdenticalAcrossTilesAndThreads) {
     ASSERT_EQ(0, run_command(common + " --tile 16 --threads 2 -o " + dir + "/a.exr", &out)) << out;
     ASSERT_EQ(0, run_command(common + " --tile 64 --threads 1 -o " + dir + "/b.exr", &out)) << out;
     const auto a = read_exr(dir + "/a.exr"), b = read_exr(dir + "/b.exr");
-    // The scene renders its smoke shadow layer too: part rgba, then shadow_smoke.
-    ASSERT_EQ(a.size(), 2u);
-    ASSERT_EQ(b.size(), 2u);
+    // The scene renders its smoke shadow layer and its shadow ratio too.
+    ASSERT_EQ(a.size(), 3u);
+    ASSERT_EQ(b.size(), 3u);
+    EXPECT_EQ(a[2].name, "ratio_smoke");
     EXPECT_EQ(a[0].name, "rgba");
     EXPECT_EQ(a[1].name, "shadow_smoke");
     EXPECT_EQ(a[1].attributes.at("umbra/casters"), "smoke");

@@ -238,3 +238,46 @@ TEST(ShadowControls, ShadowRatioAovIsIOverIPlusS) {
 
 }  // namespace
 }  // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+TEST(ShadowControls, SplitsByLightAndDirectIndirectSumToTheUnsplitLayer) {
+    // Same seed and paths: the splits of a layer partition its contributions, so they add up to
+    // the unsplit layer (up to float rounding), and each split is tagged.
+    json doc = stage();
+    doc["lights"] = json::parse(R"([{"name": "sun", "type": "directional", "direction": [0.3, -1, 0.2], "irradiance": 1.5}])");
+    auto whole = load(doc, {"block", "fog"});
+    json split = doc;
+    split["shadow_layers"] = {{"split", {"light", "direct_indirect"}}};
+    auto parts = load(split, {"block", "fog"});
+    ASSERT_EQ(parts->split_names.size(), 4u);  // (sun, lamp) x (direct, indirect)
+    ASSERT_EQ(parts->layer_layout.num_layers(), 3 * 4);
+    whole->settings.spp = parts->settings.spp = 8;
+    const Image a = render_image(*whole), b = render_image(*parts);
+    double direct = 0, indirect = 0;
+    for (int li = 1; li <= 3; ++li) {
+        const uint32_t mask = whole->layer_layout.mask(li);
+        for (int y = 0; y < a.height; ++y)
+            for (int x = 0; x < a.width; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    double sum = 0;
+                    for (int sp = 0; sp < 4; ++sp) {
+                        const double v = b.at(x, y, LayerLayout::channel(parts->layer_layout.index(mask, sp)) + c);
+                        sum += v;
+                        (sp % 2 ? indirect : direct) += v;
+                    }
+                    ASSERT_NEAR(sum, a.at(x, y, LayerLayout::channel(li) + c), 1e-4 * (1 + sum));
+                }
+    }
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x) ASSERT_EQ(a.at(x, y, 0), b.at(x, y, 0));  // main unsplit
+    EXPECT_GT(direct, 0.0);
+    EXPECT_GT(indirect, 0.0);
+    const auto names = layer_part_names(*parts);
+    EXPECT_EQ(names[0], "shadow_block__sun_direct");  // lights: listed ones, then area lights
+    EXPECT_EQ(names[3], "shadow_block__lamp_indirect");
+}
+
+}  // namespace
+}  // namespace umbra::test

@@ -7,8 +7,8 @@
 namespace umbra {
 
 LayerLayout::LayerLayout(int num_casters, int max_order, const AovSettings& aovs,
-                         const std::vector<uint32_t>& disabled)
-    : num_casters_(num_casters), aovs_(aovs) {
+                         const std::vector<uint32_t>& disabled, int splits)
+    : num_casters_(num_casters), splits_(std::max(1, splits)), aovs_(aovs) {
     if (num_casters < 0 || num_casters > kMaxCasters)
         throw std::invalid_argument("at most " + std::to_string(kMaxCasters) + " casters are supported");
     const int k = max_order <= 0 ? num_casters : std::min(max_order, num_casters);
@@ -22,7 +22,7 @@ LayerLayout::LayerLayout(int num_casters, int max_order, const AovSettings& aovs
     for (uint32_t m = 1; m < n; ++m)
         if (std::popcount(m) <= k && std::find(disabled.begin(), disabled.end(), m) == disabled.end()) {
             index_[m] = int(masks_.size());
-            masks_.push_back(m);
+            for (int sp = 0; sp < splits_; ++sp) masks_.push_back(m);
         }
     channels_ = 4 + 3 * num_layers();
     if (aovs_.scattered && num_casters_ > 0) channels_ += 3 * num_casters_ + 3;

@@ -26,13 +26,20 @@ class LayerLayout {
 public:
     LayerLayout() : index_(1, 0), masks_(1, 0) {}
     // Throws std::invalid_argument if the layer count would be unreasonable.
+    // `splits` > 1 splits every shadow layer along optional axes (per light, direct/indirect):
+    // the layers of one caster set are then `splits` consecutive indices.
     LayerLayout(int num_casters, int max_order, const AovSettings& aovs = {},
-                const std::vector<uint32_t>& disabled = {});
+                const std::vector<uint32_t>& disabled = {}, int splits = 1);
     int num_casters() const { return num_casters_; }
     int num_layers() const { return int(masks_.size()) - 1; }
     // Dense index of a caster set, or -1 if that layer does not exist.
-    int index(uint32_t mask) const { return index_[mask]; }
+    int index(uint32_t mask, int split = 0) const {
+        const int i = index_[mask];
+        return i <= 0 ? i : i + split;
+    }
     uint32_t mask(int index) const { return masks_[index]; }
+    int split(int index) const { return index == 0 ? 0 : (index - 1) % splits_; }
+    int splits() const { return splits_; }
     const AovSettings& aovs() const { return aovs_; }
 
     // Channels per pixel in tile sums: main R, G, B, A; R, G, B per layer; then the AOVs.
@@ -48,6 +55,7 @@ public:
 
 private:
     int num_casters_ = 0;
+    int splits_ = 1;
     int channels_ = 4;
     AovSettings aovs_;
     std::vector<int> index_;       // by mask

@@ -78,7 +78,7 @@ void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const Cast
     stats.density_lookups += ts.density_lookups;
 }
 
-void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted,
+void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted, int split,
                             const ShadowResult& sr, ContributionList& out) const {
     // Only the layers M ⊆ C ⊆ M ∪ F are non-zero: 2^|F| of them, never 2^N.
     const int f = sr.num_partial;
@@ -93,13 +93,13 @@ void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted,
                 w *= sr.partial_alpha[i];
             }
         }
-        if (w > 0) out.push_back({mask, value * w, interacted});
+        if (w > 0) out.push_back({mask, value * w, interacted, split});
     }
 }
 
 template <class F, class P>
 void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs,
-                              bool tracking, const Rgb& beta, Sampler& sampler, RenderStats& stats,
+                              bool tracking, int depth, const Rgb& beta, Sampler& sampler, RenderStats& stats,
                               const F& f, const P& pdf, ContributionList& out) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
@@ -121,7 +121,7 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterS
     const float light_pdf = ls.pdf * light_select_pmf();
     const float w = light.is_delta() ? 1.0f : power_heuristic(light_pdf, pdf(ls.wi));
     distribute(beta * fv * ls.li * (sr.common * w / light_pdf), cs.skipped | sr.zero, cs.interacted,
-               sr, out);
+               scene_.split_of(int(li), depth), sr, out);
 }
 
 PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
@@ -155,8 +155,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
 
     // Emission reached by the path (not by a shadow ray) belongs to the layer of the casters
     // it skipped: FRESH casters were not crossed (alpha = 1) and interacted ones are out.
-    auto add_emission = [&](const Rgb& v) {
-        if (!is_black(v) && !(cs.skipped & excluded)) out.push_back({cs.skipped, v, cs.interacted});
+    auto add_emission = [&](const Rgb& v, int light) {
+        if (!is_black(v) && !(cs.skipped & excluded))
+            out.push_back({cs.skipped, v, cs.interacted, scene_.split_of(light, depth)});
     };
     // A FRESH caster met on the camera path is skipped (transparent from now on) or interacted
     // with, each with its probability; the throughput carries the inverse.
@@ -206,7 +207,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             const Vec3 wo = -ray.d;
             const float g = m.g;
             direct_light(
-                p, Vec3(0.0f), cs, tracking, beta, sampler, stats,
+                p, Vec3(0.0f), cs, tracking, depth, beta, sampler, stats,
                 [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
                 [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out);
             float pdf;
@@ -223,7 +224,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 const float w = specular ? 1.0f
                                          : power_heuristic(prev_pdf, environment_pdf(env, ray.d) *
                                                                          light_select_pmf());
-                add_emission(beta * le * w);
+                add_emission(beta * le * w, scene_.environment);
             }
             break;
         } else {
@@ -247,7 +248,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                         specular ? 1.0f
                                  : power_heuristic(prev_pdf, area_light_pdf(light, prev_p, p, n) *
                                                                  light_select_pmf());
-                    add_emission(beta * le * w);
+                    add_emission(beta * le * w, obj.area_light);
                 }
             }
             if (mat.type == MaterialType::Emission) break; // emitters absorb
@@ -265,7 +266,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             const Vec3 wo = frame.to_local(wo_world);
             if (!bsdf_is_delta(mat)) {
                 direct_light(
-                    p, n, cs, tracking, beta, sampler, stats,
+                    p, n, cs, tracking, depth, beta, sampler, stats,
                     [&](const Vec3& wi) {
                         // Reject light through the geometric surface: shading normals must
                         // not leak light from behind.

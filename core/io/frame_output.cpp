@@ -35,6 +35,11 @@ std::vector<std::string> layer_part_names(const Scene& scene) {
                 name += '_'; // appended separately: GCC 12 -Wrestrict false positive on "_" + s
                 name += sanitize(scene.objects[scene.shadow_layers.casters[c]].name);
             }
+        const int sp = layout.split(i);
+        if (sp < int(scene.split_names.size()) && !scene.split_names[sp].empty()) {
+            name += "__";  // a double underscore sets the split apart from caster names
+            name += sanitize(scene.split_names[sp]);
+        }
         std::string unique = name;
         for (int k = 2; used.count(unique); ++k) unique = name + "_" + std::to_string(k);
         used.insert(unique);
@@ -143,6 +148,7 @@ void write_frame_exr(const std::string& path, const Scene& scene, const Image& i
     for (int i : keep) {
         ExrPart p = rgb_part(names[i - 1], &image, LayerLayout::channel(i), common);
         p.attributes["umbra/casters"] = layer_caster_list(scene, layout.mask(i));
+        if (layout.splits() > 1) p.attributes["umbra/split"] = scene.split_names[layout.split(i)];
         parts.push_back(std::move(p));
     }
     // Shadow ratio I / (I + S) per layer (paper Fig. 9): 1 where nothing is lost.

@@ -62,7 +62,7 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                     if (zrp_ch >= 0) aov[zrp_ch] += 1;
                 }
                 for (const LayerContribution& c : contributions) {
-                    const int li = layout.index(c.mask);
+                    const int li = layout.index(c.mask, c.split);
                     if (li < 0) continue; // a layer beyond max_order
                     double* d = px;
                     if (li > 0) {

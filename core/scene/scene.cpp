@@ -9,8 +9,25 @@ int Scene::find_object(const std::string& name) const {
 }
 
 void Scene::update_layer_layout() {
+    split_names.clear();
+    lights_for_split = std::max<size_t>(1, lights.size());
+    const std::vector<std::string> by_light = [&] {
+        std::vector<std::string> v;
+        if (!shadow_layers.split_by_light) return std::vector<std::string>{""};
+        for (const Light& l : lights) v.push_back(l.name);
+        return v;
+    }();
+    for (const std::string& l : by_light) {
+        if (shadow_layers.split_direct_indirect) {
+            split_names.push_back(l.empty() ? "direct" : l + "_direct");
+            split_names.push_back(l.empty() ? "indirect" : l + "_indirect");
+        } else {
+            split_names.push_back(l);
+        }
+    }
     layer_layout = LayerLayout(int(shadow_layers.casters.size()), shadow_layers.max_order,
-                               shadow_layers.aovs, shadow_layers.disabled_layers);
+                               shadow_layers.aovs, shadow_layers.disabled_layers,
+                               int(split_names.size()));
 }
 
 void Scene::finalize() {

@@ -1,5 +1,6 @@
 #pragma once
 // A validated, ready-to-render scene: everything the integrator needs, in world space.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -36,6 +37,8 @@ struct ShadowLayerSettings {
     float prune_threshold = 0;           // relative to the main image's energy; 0: off
     int bootstrap_spp = 0;               // 0: no bootstrap pass
     AovSettings aovs;
+    bool split_by_light = false;           // a layer per light (DVP19's optional axes)
+    bool split_direct_indirect = false;    // a layer for light reaching the first vertex, and the rest
     std::vector<uint32_t> disabled_layers; // set by a bootstrap pass
 };
 
@@ -72,6 +75,16 @@ struct Scene {
     std::vector<char> medium_catcher; // media index -> is a catcher (set by finalize)
     // Rebuilds the layer layout (after a bootstrap pass disabled layers, say).
     void update_layer_layout();
+    // Names of the layer splits ("" without splits; else e.g. "key_direct"), by split index.
+    std::vector<std::string> split_names;
+    // Split index of light reaching a path through light `light` (-1: unknown) after `depth`
+    // scattering events (<= 1: direct).
+    int split_of(int light, int depth) const {
+        const int lights = shadow_layers.split_by_light ? int(lights_for_split) : 1;
+        const int l = shadow_layers.split_by_light ? std::max(0, std::min(light, lights - 1)) : 0;
+        return shadow_layers.split_direct_indirect ? 2 * l + (depth > 1 ? 1 : 0) : l;
+    }
+    size_t lights_for_split = 1;
 
     int find_object(const std::string& name) const;
     // Builds the Embree scene, area-light tables and the medium set. Called once after loading.

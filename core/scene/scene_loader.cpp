@@ -403,7 +403,7 @@ void Loader::read_light(const JsonNode& n) {
 
 void Loader::read_shadow_layers(const JsonNode& n) {
     n.allow({"casters", "skip_probability", "max_order", "catchers", "no_self_shadow",
-             "prune_threshold", "bootstrap_spp", "aovs"});
+             "prune_threshold", "bootstrap_spp", "aovs", "split"});
     ShadowLayerSettings& sl = scene_->shadow_layers;
     sl.prune_threshold = float(n.number_or("prune_threshold", 0, 0, 1));
     sl.bootstrap_spp = n.integer_or("bootstrap_spp", 0, 0, 1 << 16);
@@ -415,6 +415,15 @@ void Loader::read_shadow_layers(const JsonNode& n) {
     };
     names("catchers", catcher_names_);
     names("no_self_shadow", no_self_shadow_names_);
+    if (auto a = n.get("split")) {
+        a->expect_array();
+        for (size_t i = 0; i < a->size(); ++i) {
+            const std::string v = (*a)[i].string();
+            if (v == "light") sl.split_by_light = true;
+            else if (v == "direct_indirect") sl.split_direct_indirect = true;
+            else (*a)[i].fail("unknown split '" + v + "'; allowed: light, direct_indirect");
+        }
+    }
     if (auto a = n.get("aovs")) {
         a->expect_array();
         for (size_t i = 0; i < a->size(); ++i) {
