@@ -23,6 +23,7 @@ PACKAGES=(
   libsqlite3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
+  openimageio-tools        # iinfo: the tests check that layered EXRs open in OpenImageIO
 )
 
 missing=()

@@ -64,3 +64,39 @@ TEST(LayeredExr, TenCastersGive1023TaggedPartsThatRoundTrip) {
 
 } // namespace
 } // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+std::string many_casters(int n, const std::string& extra) {
+    std::string objects, casters;
+    for (int i = 0; i < n; ++i) {
+        objects += std::string(i ? "," : "") + R"({"name": "c)" + std::to_string(i) +
+                   R"(", "shape": {"type": "sphere", "radius": 0.1, "center": [)" +
+                   std::to_string(-0.8 + 0.1 * i) + ", 0.3, 0]}, \"material\": {\"type\": \"diffuse\"}}";
+        casters += std::string(i ? "," : "") + "\"c" + std::to_string(i) + "\"";
+    }
+    return R"({"render": {"resolution": [8, 8], "spp": 2},
+        "camera": {"eye": [0, 2, 3], "target": [0, 0, 0]},
+        "lights": [{"type": "point", "position": [0, 3, 0], "intensity": 5}],
+        "objects": [{"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse"},
+                     "transform": {"rotate": {"axis": [1, 0, 0], "angle": -90}}}, )" +
+           objects + R"(], "shadow_layers": {"casters": [)" + casters + "]" + extra + "}}";
+}
+
+TEST(LayeredExr, SixteenCastersNeedAndUseMaxOrder) {
+    auto scene = scene_from_json(many_casters(16, R"(, "max_order": 2)"));
+    EXPECT_EQ(scene->layer_layout.num_layers(), 16 + 120);
+    const Image img = render_image(*scene);
+    EXPECT_EQ(img.channels(), 4 + 3 * 136);
+    try {
+        scene_from_json(many_casters(11, ""));
+        FAIL() << "11 casters without max_order were accepted";
+    } catch (const SceneError& e) {
+        EXPECT_NE(std::string(e.what()).find("max_order"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(scene_from_json(many_casters(17, R"(, "max_order": 1)")), SceneError);
+}
+
+}  // namespace
+}  // namespace umbra::test
