@@ -156,6 +156,9 @@ int main(int argc, char** argv) {
         double(res) * res * scene->layer_layout.channels() * (8 + 4) + double(res) * res * 4;
     const double rss_loaded = current_rss_mb();
 
+    // Raw Embree is measured before and after the render and averaged, so a drift in the shared
+    // machine's load during the run biases the ratio less.
+    const double raw_before = raw_embree_rays_per_second(*scene, 2000000);
     FrameOptions fo;
     fo.threads = threads;
     fo.tile_size = 32;
@@ -178,7 +181,7 @@ int main(int argc, char** argv) {
     std::printf("zero-radiance    %.1f %%\n",
                 100.0 * double(st.zero_radiance_paths) / double(st.samples));
 
-    const double raw = raw_embree_rays_per_second(*scene, 4000000);
+    const double raw = 0.5 * (raw_before + raw_embree_rays_per_second(*scene, 2000000));
     std::printf("embree raw       %.0f rtcIntersect1/s (random rays, same geometry, 1 thread)\n",
                 raw);
     std::printf("ray-rate ratio   %.1f %% of raw Embree%s\n", 100.0 * (rays / secs) / raw / threads,

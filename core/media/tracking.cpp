@@ -17,9 +17,35 @@ thread_local std::vector<MajorantSegment> tl_segments;
 thread_local std::vector<TaggedSegment> tl_tagged;
 thread_local std::vector<float> tl_breaks;
 
+// -log(1 - u) / sigma, with 1 - u in (0, 1]: logf costs much less than log1pf, and the
+// precision log1p buys for tiny u does not matter for a free-flight distance.
 float exp_sample(Pcg32& rng, float sigma) {
-    return -std::log1p(-rng.uniform()) / sigma;
+    return -std::log(1.0f - rng.uniform()) / sigma;
 }
+
+// Free-flight sampling across piecewise-constant majorant segments. The sampled optical depth
+// left over at a segment's end carries into the next (the exponential is memoryless), so one
+// logarithm is drawn per tentative collision rather than one per segment — a ray crossing a
+// VDB's majorant grid passes dozens of cells between collisions.
+struct FreeFlight {
+    float tau;
+    explicit FreeFlight(Pcg32& rng) : tau(exp_sample(rng, 1.0f)) {}
+    // Tentative collisions in [t0, t1) under majorant `m`: `hit(t)` for each, until it returns
+    // false (then walk returns false too).
+    template <class Hit> bool walk(float t0, float t1, float m, Pcg32& rng, Hit&& hit) {
+        float t = t0;
+        for (;;) {
+            const float span = (t1 - t) * m;
+            if (tau >= span) {
+                tau -= span;
+                return true;
+            }
+            t += tau / m;
+            tau = exp_sample(rng, 1.0f);
+            if (!hit(t)) return false;
+        }
+    }
+};
 
 } // namespace
 
@@ -46,11 +72,9 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
         // One medium: track lazily along its majorants, stopping at the first real collision.
         const int m = __builtin_ctzll(active);
         const Medium& med = *media_[m];
+        FreeFlight flight(rng);
         MajorantLambda track([&](const MajorantSegment& s) {
-            float t = s.t0;
-            for (;;) {
-                t += exp_sample(rng, s.sigma_major);
-                if (t >= s.t1) return true;
+            return flight.walk(s.t0, s.t1, s.sigma_major, rng, [&](float t) {
                 ++stats.density_lookups;
                 if (rng.uniform() * s.sigma_major < med.sigma_t(ray.at(t))) {
                     ev.collided = true;
@@ -58,7 +82,8 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
                     ev.medium = m;
                     return false;
                 }
-            }
+                return true;
+            });
         });
         med.march(ray, tmin, tmax, track);
         return ev;
@@ -81,6 +106,7 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
     for (const auto& s : tagged) breaks.push_back(s.t0), breaks.push_back(s.t1);
     std::sort(breaks.begin(), breaks.end());
     breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
+    FreeFlight flight(rng);
     for (size_t b = 0; b + 1 < breaks.size(); ++b) {
         const float a = breaks[b], e = breaks[b + 1];
         const float mid = 0.5f * (a + e);
@@ -88,10 +114,7 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
         for (const auto& s : tagged)
             if (s.t0 <= mid && mid < s.t1) major += s.sigma_major;
         if (major <= 0) continue;
-        float t = a;
-        for (;;) {
-            t += exp_sample(rng, major);
-            if (t >= e) break;
+        const bool more = flight.walk(a, e, major, rng, [&](float t) {
             const Vec3 p = ray.at(t);
             float u = rng.uniform() * major;
             for (const auto& s : tagged) {
@@ -102,11 +125,13 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
                     ev.collided = true;
                     ev.t = t;
                     ev.medium = s.medium;
-                    return ev;
+                    return false;
                 }
                 u -= st;
             }
-        }
+            return true;
+        });
+        if (!more) return ev;
     }
     return ev;
 }
@@ -126,11 +151,9 @@ float MediumSet::transmittance(int m, const Ray& ray, float tmax, Pcg32& rng,
         return float(std::exp(-tau));
     }
     float tr = 1;
+    FreeFlight flight(rng);
     MajorantLambda ratio([&](const MajorantSegment& s) {
-        float t = s.t0;
-        for (;;) {
-            t += exp_sample(rng, s.sigma_major);
-            if (t >= s.t1) return true;
+        return flight.walk(s.t0, s.t1, s.sigma_major, rng, [&](float t) {
             ++stats.density_lookups;
             tr *= 1 - med.sigma_t(ray.at(t)) / s.sigma_major;
             // Russian roulette on faint estimates keeps the cost bounded; unbiased.
@@ -141,7 +164,8 @@ float MediumSet::transmittance(int m, const Ray& ray, float tmax, Pcg32& rng,
                 }
                 tr *= 2;
             }
-        }
+            return true;
+        });
     });
     med.march(ray, 0.0f, tmax, ratio);
     return std::max(tr, 0.0f);

@@ -49,7 +49,7 @@ struct VdbMedium::Impl {
 void VdbMedium::Impl::build_majorants() {
     const openvdb::CoordBBox bb = grid->evalActiveVoxelBoundingBox();
     if (bb.empty()) return;
-    // One extra block on every side holds the dilated majorants of the border.
+    // One extra cell on every side: the interpolation stencil reaches one voxel beyond.
     const openvdb::Coord lo(bb.min().x() >> kBlockLog2, bb.min().y() >> kBlockLog2,
                             bb.min().z() >> kBlockLog2);
     const openvdb::Coord hi(bb.max().x() >> kBlockLog2, bb.max().y() >> kBlockLog2,
@@ -65,43 +65,30 @@ void VdbMedium::Impl::build_majorants() {
         return &raw[(size_t(c.z()) * dims[1] + c.y()) * dims[0] + c.x()];
     };
     const openvdb::FloatTree& tree = grid->tree();
-    // Every stored voxel (active or not: interpolation reads both) raises its block's maximum.
+    // Trilinear interpolation at x reads the voxels floor(x) and floor(x) + 1 on each axis, so a
+    // point in cell c (voxels [4c, 4c + 4) along an axis) reads voxels 4c ... 4c + 4: voxel v
+    // bounds cells (v - 1) >> 2 ... v >> 2. Every stored voxel counts, active or not.
+    auto raise = [&](const openvdb::Coord& a, const openvdb::Coord& b, float val) {
+        for (int z = (a.z() - 1) >> kBlockLog2; z <= b.z() >> kBlockLog2; ++z)
+            for (int y = (a.y() - 1) >> kBlockLog2; y <= b.y() >> kBlockLog2; ++y)
+                for (int x = (a.x() - 1) >> kBlockLog2; x <= b.x() >> kBlockLog2; ++x)
+                    if (float* r = raw_at({x, y, z})) *r = std::max(*r, val);
+    };
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
-        for (auto v = leaf->cbeginValueAll(); v; ++v) {
-            const float val = *v;
-            if (val <= 0) continue;
-            const openvdb::Coord c = v.getCoord();
-            if (float* r = raw_at({c.x() >> kBlockLog2, c.y() >> kBlockLog2, c.z() >> kBlockLog2}))
-                *r = std::max(*r, val);
-        }
-    // Active tiles of internal nodes cover many blocks with one value.
+        for (auto v = leaf->cbeginValueAll(); v; ++v)
+            if (*v > 0) raise(v.getCoord(), v.getCoord(), *v);
+    // Active tiles of internal nodes cover many cells with one value.
     for (auto it = tree.cbeginValueOn(); it; ++it) {
-        if (it.isVoxelValue()) continue;
+        if (it.isVoxelValue() || *it <= 0) continue;
         openvdb::CoordBBox tb;
         it.getBoundingBox(tb);
-        const float v = *it;
-        for (int z = tb.min().z() >> kBlockLog2; z <= tb.max().z() >> kBlockLog2; ++z)
-            for (int y = tb.min().y() >> kBlockLog2; y <= tb.max().y() >> kBlockLog2; ++y)
-                for (int x = tb.min().x() >> kBlockLog2; x <= tb.max().x() >> kBlockLog2; ++x)
-                    if (float* r = raw_at({x, y, z})) *r = std::max(*r, v);
+        raise(tb.min(), tb.max(), *it);
     }
-    cell_max.assign(raw.size(), 0.0f);
-    for (int z = 0; z < dims[2]; ++z)
-        for (int y = 0; y < dims[1]; ++y)
-            for (int x = 0; x < dims[0]; ++x) {
-                float m = 0;
-                for (int dz = -1; dz <= 1; ++dz)
-                    for (int dy = -1; dy <= 1; ++dy)
-                        for (int dx = -1; dx <= 1; ++dx) {
-                            const int X = x + dx, Y = y + dy, Z = z + dz;
-                            if (X < 0 || Y < 0 || Z < 0 || X >= dims[0] || Y >= dims[1] ||
-                                Z >= dims[2])
-                                continue;
-                            m = std::max(m, raw[(size_t(Z) * dims[1] + Y) * dims[0] + X]);
-                        }
-                cell(x, y, z) = m * scale;
-                global_max = std::max(global_max, m);
-            }
+    cell_max.resize(raw.size());
+    for (size_t i = 0; i < raw.size(); ++i) {
+        cell_max[i] = raw[i] * scale;
+        global_max = std::max(global_max, raw[i]);
+    }
     // World bounds of the majorant grid (conservative: it includes the dilation border).
     for (int i = 0; i < 8; ++i) {
         const Vec3 corner(float((i & 1 ? dims[0] : 0) + block_lo.x()) * kBlock,

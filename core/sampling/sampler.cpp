@@ -3,17 +3,16 @@
 namespace umbra {
 namespace {
 
-uint32_t reverse_bits(uint32_t x) {
+inline __attribute__((always_inline)) uint32_t reverse_bits(uint32_t x) {
     x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
     x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
     x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-    x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
-    return (x >> 16) | (x << 16);
+    return __builtin_bswap32(x);  // the byte order, in one instruction
 }
 
 // Laine-Karras style permutation: each output bit depends only on lower input bits, so applied to
 // bit-reversed values it is an Owen scramble (Burley 2020, with his improved constants).
-uint32_t laine_karras(uint32_t x, uint32_t seed) {
+inline __attribute__((always_inline)) uint32_t laine_karras(uint32_t x, uint32_t seed) {
     x += seed;
     x ^= x * 0x6c50b47cu;
     x ^= x * 0xb82f1e52u;
@@ -22,15 +21,13 @@ uint32_t laine_karras(uint32_t x, uint32_t seed) {
     return x;
 }
 
-uint32_t owen_scramble(uint32_t x, uint32_t seed) {
+inline __attribute__((always_inline)) uint32_t owen_scramble(uint32_t x, uint32_t seed) {
     return reverse_bits(laine_karras(reverse_bits(x), seed));
 }
 
-// Sobol dimension 0 is the van der Corput sequence; dimension 1 has the generator v_k = v_{k-1}
-// xor (v_{k-1} >> 1). Together they form a (0,2)-sequence in base 2.
-uint32_t sobol0(uint32_t i) {
-    return reverse_bits(i);
-}
+// Sobol dimension 0 is the van der Corput sequence (the bit reversal of the index, folded into
+// get1d/get2d below); dimension 1 has the generator v_k = v_{k-1} xor (v_{k-1} >> 1). Together
+// they form a (0,2)-sequence in base 2.
 uint32_t sobol1(uint32_t i) {
     uint32_t r = 0;
     for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
@@ -53,20 +50,23 @@ Sampler::Sampler(const SampleKey& key) : index_(key.index) {
     rng_.reset(hash_combine(h, key.index), h >> 1);
 }
 
+// Written out, dimension 0 of the shuffled index i' = owen(index) is
+// owen(sobol0(i')) = reverse(LK(reverse(reverse(i')))) = reverse(LK(i')): two of the five bit
+// reversals cancel.
 float Sampler::get1d() {
     if (dimension_ >= kSobolDimensions) return rng_.uniform();
     const uint64_t h = hash_combine(pixel_hash_, dimension_++);
-    const uint32_t i = owen_scramble(index_, static_cast<uint32_t>(h));
-    return to_unit(owen_scramble(sobol0(i), static_cast<uint32_t>(h >> 32)));
+    const uint32_t i = owen_scramble(index_, uint32_t(h));
+    return to_unit(reverse_bits(laine_karras(i, uint32_t(h >> 32))));
 }
 
 Vec2 Sampler::get2d() {
     if (dimension_ >= kSobolDimensions) return {rng_.uniform(), rng_.uniform()};
     const uint64_t h = hash_combine(pixel_hash_, dimension_++);
     const uint64_t h2 = mix64(h);
-    const uint32_t i = owen_scramble(index_, static_cast<uint32_t>(h));
-    return {to_unit(owen_scramble(sobol0(i), static_cast<uint32_t>(h >> 32))),
-            to_unit(owen_scramble(sobol1(i), static_cast<uint32_t>(h2)))};
+    const uint32_t i = owen_scramble(index_, uint32_t(h));
+    return {to_unit(reverse_bits(laine_karras(i, uint32_t(h >> 32)))),
+            to_unit(owen_scramble(sobol1(i), uint32_t(h2)))};
 }
 
 } // namespace umbra
