@@ -28,9 +28,7 @@ Render render(const std::string& path, const SceneEdits& edits, int spp, int res
     auto scene = load_scene(path, edits);
     scene->settings.spp = spp;
     scene->settings.seed = seed;
-    scene->camera.width = scene->camera.height = res;
-    scene->camera.crop_x0 = scene->camera.crop_y0 = 0;
-    scene->camera.crop_x1 = scene->camera.crop_y1 = res;
+    scene->camera.set_resolution(res, res);
     FrameOptions fo;
     fo.threads = 0;
     const auto t0 = Clock::now();
@@ -40,19 +38,7 @@ Render render(const std::string& path, const SceneEdits& edits, int spp, int res
     return r;
 }
 
-std::vector<std::string> split(const std::string& s) {
-    std::vector<std::string> out;
-    std::string cur;
-    for (char c : s + ",")
-        if (c == ',') {
-            if (!cur.empty()) out.push_back(cur);
-            cur.clear();
-        } else
-            cur += c;
-    return out;
-}
-
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
     std::string scene = std::string(UMBRA_SOURCE_DIR) + "/scenes/cornell-smoke/scene.json";
@@ -60,17 +46,22 @@ int main(int argc, char** argv) {
     int spp = 32, ref_spp = 1024, res = 64;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string a = argv[i], v = argv[i + 1];
-        if (a == "--scene") scene = v;
-        else if (a == "--casters") casters_arg = v;
-        else if (a == "--spp") spp = std::atoi(v.c_str());
-        else if (a == "--ref-spp") ref_spp = std::atoi(v.c_str());
-        else if (a == "--resolution") res = std::atoi(v.c_str());
+        if (a == "--scene")
+            scene = v;
+        else if (a == "--casters")
+            casters_arg = v;
+        else if (a == "--spp")
+            spp = std::atoi(v.c_str());
+        else if (a == "--ref-spp")
+            ref_spp = std::atoi(v.c_str());
+        else if (a == "--resolution")
+            res = std::atoi(v.c_str());
         else {
             std::fprintf(stderr, "unknown argument %s\n", a.c_str());
             return 2;
         }
     }
-    const std::vector<std::string> casters = split(casters_arg);
+    const std::vector<std::string> casters = split_names(casters_arg);
     const int n = int(casters.size());
     if (n < 1 || n > 3) {
         std::fprintf(stderr, "1 to 3 casters (3^N renders for subtraction)\n");
@@ -114,10 +105,10 @@ int main(int argc, char** argv) {
                     for (int i = 0; i < n; ++i, pow3 *= 3) {
                         if (!(mask >> i & 1)) continue;
                         if (d >> i & 1) {
-                            code += 2 * pow3;  // black
+                            code += 2 * pow3; // black
                             sign = -sign;
                         } else
-                            code += 1 * pow3;  // removed
+                            code += 1 * pow3; // removed
                     }
                     sub += sign * standard[code].image.data[size_t(p) * 4 + c];
                     if (d == 0) break;
@@ -134,11 +125,11 @@ int main(int argc, char** argv) {
     const double eff_single = 1 / (single.seconds * mse_single);
     const double eff_sub = 1 / (subtraction_seconds * mse_sub);
     std::printf("scene            %s\n", scene.c_str());
-    std::printf("casters          %s (%d layers), %d spp, %dx%d, reference %d spp\n", casters_arg.c_str(),
-                layout.num_layers(), spp, res, res, ref_spp);
+    std::printf("casters          %s (%d layers), %d spp, %dx%d, reference %d spp\n",
+                casters_arg.c_str(), layout.num_layers(), spp, res, res, ref_spp);
     std::printf("single pass      %.3f s, layer MSE %.4g\n", single.seconds, mse_single);
-    std::printf("subtraction      %.3f s (%d renders), layer MSE %.4g\n", subtraction_seconds, renders,
-                mse_sub);
+    std::printf("subtraction      %.3f s (%d renders), layer MSE %.4g\n", subtraction_seconds,
+                renders, mse_sub);
     std::printf("efficiency ratio %.2f (single pass / subtraction, 1 / (time x MSE))\n",
                 eff_single / eff_sub);
     return 0;

@@ -125,14 +125,7 @@ int main(int argc, char** argv) {
         SceneEdits edits;
         if (casters != "-") {
             edits.override_casters = true;
-            std::string cur;
-            for (char ch : casters + ",")
-                if (ch == ',') {
-                    if (!cur.empty()) edits.casters.push_back(cur);
-                    cur.clear();
-                } else {
-                    cur += ch;
-                }
+            edits.casters = split_names(casters);
         }
         scene = load_scene(scene_path, edits);
     } catch (const std::exception& e) {
@@ -140,9 +133,7 @@ int main(int argc, char** argv) {
         return 2;
     }
     scene->settings.spp = spp;
-    scene->camera.width = scene->camera.height = res;
-    scene->camera.crop_x0 = scene->camera.crop_y0 = 0;
-    scene->camera.crop_x1 = scene->camera.crop_y1 = res;
+    scene->camera.set_resolution(res, res);
 
     // What the scene needs to hold in memory: meshes, density grids, the frame's sums.
     double scene_bytes = 0;

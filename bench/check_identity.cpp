@@ -21,9 +21,7 @@ std::vector<double> regions(const std::string& path, const SceneEdits& e, int sp
     auto s = load_scene(path, e);
     s->settings.spp = spp;
     s->settings.seed = seed;
-    s->camera.width = s->camera.height = res;
-    s->camera.crop_x0 = s->camera.crop_y0 = 0;
-    s->camera.crop_x1 = s->camera.crop_y1 = res;
+    s->camera.set_resolution(res, res);
     FrameOptions fo;
     const Image img = render_frame(*s, fo).resolve(frame_channel_names(*s));
     std::vector<double> out(12, 0);
@@ -31,15 +29,18 @@ std::vector<double> regions(const std::string& path, const SceneEdits& e, int sp
     for (int y = 0; y < 2 * h; ++y)
         for (int x = 0; x < 2 * h; ++x)
             for (int c = 0; c < 3; ++c)
-                out[((y / h) * 2 + x / h) * 3 + c] += img.at(x, y, channel_of_layer + c) / double(h * h);
+                out[((y / h) * 2 + x / h) * 3 + c] +=
+                    img.at(x, y, channel_of_layer + c) / double(h * h);
     return out;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
     if (argc < 3) {
-        std::fprintf(stderr, "usage: umbra_check_identity SCENE CASTER [--spp N] [--resolution N] [--seeds K]\n");
+        std::fprintf(
+            stderr,
+            "usage: umbra_check_identity SCENE CASTER [--spp N] [--resolution N] [--seeds K]\n");
         return 2;
     }
     const std::string scene = argv[1], caster = argv[2];
@@ -47,9 +48,12 @@ int main(int argc, char** argv) {
     for (int i = 3; i + 1 < argc; i += 2) {
         const std::string a = argv[i];
         const int v = std::atoi(argv[i + 1]);
-        if (a == "--spp") spp = v;
-        else if (a == "--resolution") res = v;
-        else if (a == "--seeds") seeds = v;
+        if (a == "--spp")
+            spp = v;
+        else if (a == "--resolution")
+            res = v;
+        else if (a == "--seeds")
+            seeds = v;
     }
     SceneEdits layered, removed, black;
     layered.override_casters = removed.override_casters = black.override_casters = true;
@@ -78,8 +82,8 @@ int main(int argc, char** argv) {
         const double se = std::sqrt(v / seeds);
         const double z = se > 0 ? m / se : 0;
         worst = std::max(worst, std::fabs(z));
-        std::printf("  %d    %c   %10.5f   %10.5f      %+9.5f +- %8.5f  %+6.2f\n", i / 3, "RGB"[i % 3],
-                    ml, ml - m, m, se, z);
+        std::printf("  %d    %c   %10.5f   %10.5f      %+9.5f +- %8.5f  %+6.2f\n", i / 3,
+                    "RGB"[i % 3], ml, ml - m, m, se, z);
     }
     std::printf("largest |z| = %.2f (12 comparisons; |z| < 4 expected)\n", worst);
     return worst < 4.5 ? 0 : 1;

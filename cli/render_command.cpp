@@ -62,15 +62,7 @@ int run_render(const RenderArgs& a) {
         edits.black = a.black;
         if (a.casters_given) {
             edits.override_casters = true;
-            std::string cur;
-            for (char ch : a.casters + ",") {
-                if (ch == ',') {
-                    if (!cur.empty()) edits.casters.push_back(cur);
-                    cur.clear();
-                } else {
-                    cur += ch;
-                }
-            }
+            edits.casters = split_names(a.casters);
         }
         scene = load_scene(a.scene, edits);
     } catch (const std::exception& e) {
@@ -85,9 +77,7 @@ int run_render(const RenderArgs& a) {
                          a.resolution.c_str());
             return 2;
         }
-        Camera& c = scene->camera;
-        c.width = w, c.height = h;
-        c.crop_x0 = c.crop_y0 = 0, c.crop_x1 = w, c.crop_y1 = h;
+        scene->camera.set_resolution(w, h);
     }
     if (a.seed >= 0) scene->settings.seed = uint64_t(a.seed);
 
@@ -112,7 +102,8 @@ int run_render(const RenderArgs& a) {
         const int n = bootstrap_prune_layers(*scene, int(threads));
         if (!a.quiet)
             std::fprintf(stderr, "umbra: bootstrap pass (%d spp) disabled %d of %d layers\n",
-                         scene->shadow_layers.bootstrap_spp, n, n + scene->layer_layout.num_layers());
+                         scene->shadow_layers.bootstrap_spp, n,
+                         n + scene->layer_layout.num_layers());
     }
     Progress progress("render", a.quiet);
     FrameOptions fo;

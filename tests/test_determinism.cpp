@@ -15,9 +15,7 @@ const std::string kCornell = std::string(UMBRA_SOURCE_DIR) + "/scenes/cornell-sm
 
 TEST(Determinism, TileSizeAndThreadCountDoNotChangeBits) {
     auto scene = load_scene(kCornell);
-    scene->camera.width = scene->camera.height = 40;
-    scene->camera.crop_x0 = scene->camera.crop_y0 = 0;
-    scene->camera.crop_x1 = scene->camera.crop_y1 = 40;
+    scene->camera.set_resolution(40, 40);
     scene->settings.spp = 4;
     const Image a = render_image(*scene, 1, 64);
     const Image b = render_image(*scene, 2, 16);

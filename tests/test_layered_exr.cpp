@@ -73,7 +73,8 @@ std::string many_casters(int n, const std::string& extra) {
     for (int i = 0; i < n; ++i) {
         objects += std::string(i ? "," : "") + R"({"name": "c)" + std::to_string(i) +
                    R"(", "shape": {"type": "sphere", "radius": 0.1, "center": [)" +
-                   std::to_string(-0.8 + 0.1 * i) + ", 0.3, 0]}, \"material\": {\"type\": \"diffuse\"}}";
+                   std::to_string(-0.8 + 0.1 * i) +
+                   ", 0.3, 0]}, \"material\": {\"type\": \"diffuse\"}}";
         casters += std::string(i ? "," : "") + "\"c" + std::to_string(i) + "\"";
     }
     return R"({"render": {"resolution": [8, 8], "spp": 2},
@@ -98,5 +99,5 @@ TEST(LayeredExr, SixteenCastersNeedAndUseMaxOrder) {
     EXPECT_THROW(scene_from_json(many_casters(17, R"(, "max_order": 1)")), SceneError);
 }
 
-}  // namespace
-}  // namespace umbra::test
+} // namespace
+} // namespace umbra::test

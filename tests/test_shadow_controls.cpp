@@ -45,7 +45,8 @@ json stage() {
 }
 
 double region_mean(const Image& img, int ch, int c, int region) {
-    const int hw = img.width / 2, hh = img.height / 2, x0 = (region % 2) * hw, y0 = (region / 2) * hh;
+    const int hw = img.width / 2, hh = img.height / 2, x0 = (region % 2) * hw,
+              y0 = (region / 2) * hh;
     double s = 0;
     for (int y = y0; y < y0 + hh; ++y)
         for (int x = x0; x < x0 + hw; ++x) s += img.at(x, y, ch + c);
@@ -71,16 +72,18 @@ TEST(ShadowControls, BalanceIdentityWithThreeCasters) {
             for (int c = 0; c < 3; ++c) {
                 double sum = region_mean(a, 0, c, r);
                 for (int i = 1; i <= 7; ++i) sum += region_mean(a, LayerLayout::channel(i), c, r);
-                const double g = region_mean(a, layered->layer_layout.scattered_all_channel(), c, r);
+                const double g =
+                    region_mean(a, layered->layer_layout.scattered_all_channel(), c, r);
                 diffs[r * 3 + c].push_back(sum - g - region_mean(b, 0, c, r));
                 g_values.push_back(g);
             }
     }
     for (int i = 0; i < 12; ++i) {
         const MeanError d = mean_error(diffs[i]);
-        EXPECT_NEAR(d.mean, 0.0, 4.5 * d.stderr_ + 1e-6) << "region " << i / 3 << " channel " << i % 3;
+        EXPECT_NEAR(d.mean, 0.0, 4.5 * d.stderr_ + 1e-6)
+            << "region " << i / 3 << " channel " << i % 3;
     }
-    EXPECT_GT(mean_error(g_values).mean, 1e-3);  // G is not trivially zero
+    EXPECT_GT(mean_error(g_values).mean, 1e-3); // G is not trivially zero
 }
 
 TEST(ShadowControls, ScatteredLayerOfOneCasterIsJMinusIMinusS) {
@@ -97,9 +100,10 @@ TEST(ShadowControls, ScatteredLayerOfOneCasterIsJMinusIMinusS) {
         const Image b = render_image(*ref);
         for (int r = 0; r < 4; ++r)
             for (int c = 0; c < 3; ++c)
-                diffs[r * 3 + c].push_back(region_mean(a, 0, c, r) + region_mean(a, 4, c, r) -
-                                           region_mean(a, layered->layer_layout.scattered_channel(0), c, r) -
-                                           region_mean(b, 0, c, r));
+                diffs[r * 3 + c].push_back(
+                    region_mean(a, 0, c, r) + region_mean(a, 4, c, r) -
+                    region_mean(a, layered->layer_layout.scattered_channel(0), c, r) -
+                    region_mean(b, 0, c, r));
     }
     for (int i = 0; i < 12; ++i) {
         const MeanError d = mean_error(diffs[i]);
@@ -116,7 +120,8 @@ TEST(ShadowControls, CatchersConfineLayersToCatcherSurfaces) {
     doc["camera"] = {{"eye", {0, 1.6, 3.2}}, {"target", {0, 0.6, 0}}, {"fov", 55}};
     doc["objects"].push_back(json::parse(R"({"name": "wall", "shape": {"type": "quad"},
         "material": {"type": "diffuse", "albedo": 0.7}, "transform": [{"scale": 2}, {"translate": [0, 1, -1.2]}]})"));
-    doc["objects"][1]["transform"][2]["translate"] = {0.2, 2.2, 1.2};  // light in front: shadow on the wall
+    doc["objects"][1]["transform"][2]["translate"] = {0.2, 2.2,
+                                                      1.2}; // light in front: shadow on the wall
     json with_catchers = doc;
     with_catchers["shadow_layers"] = {{"catchers", {"floor"}}};
     auto scene = load(with_catchers, {"block"});
@@ -130,7 +135,8 @@ TEST(ShadowControls, CatchersConfineLayersToCatcherSurfaces) {
             // Classify by the pixel's corners and centre: all must hit the same object.
             int obj = -2;
             bool same = true;
-            for (auto [dx, dy] : {std::pair{0.5f, 0.5f}, {0.f, 0.f}, {1.f, 0.f}, {0.f, 1.f}, {1.f, 1.f}}) {
+            for (auto [dx, dy] :
+                 {std::pair{0.5f, 0.5f}, {0.f, 0.f}, {1.f, 0.f}, {0.f, 1.f}, {1.f, 1.f}}) {
                 const Ray r = scene->camera.generate_ray(x + dx, y + dy, {0.5f, 0.5f});
                 SurfaceHit h;
                 const int o = scene->accel->intersect(r, 0, kInfinity, &h) ? h.object : -1;
@@ -149,8 +155,8 @@ TEST(ShadowControls, CatchersConfineLayersToCatcherSurfaces) {
         }
     EXPECT_GT(wall_pixels, 20);
     EXPECT_GT(floor_pixels, 20);
-    EXPECT_GT(floor_layer, 0.0);   // the floor catches the block's shadow
-    EXPECT_GT(wall_sensor, 0.0);   // without catchers the wall shows it too: the test has teeth
+    EXPECT_GT(floor_layer, 0.0); // the floor catches the block's shadow
+    EXPECT_GT(wall_sensor, 0.0); // without catchers the wall shows it too: the test has teeth
 }
 
 TEST(ShadowControls, NoSelfShadowRemovesAMediumsShadowOnItself) {
@@ -175,7 +181,7 @@ TEST(ShadowControls, NoSelfShadowRemovesAMediumsShadowOnItself) {
             layer_on += a.at(x, y, 4);
             for (int c = 0; c < 3; ++c) {
                 ASSERT_EQ(b.at(x, y, 4 + c), 0.0f);
-                ASSERT_EQ(a.at(x, y, c), b.at(x, y, c));  // the main image is untouched
+                ASSERT_EQ(a.at(x, y, c), b.at(x, y, c)); // the main image is untouched
             }
         }
     EXPECT_GT(layer_on, 0.1);
@@ -203,8 +209,8 @@ TEST(ShadowControls, NegligibleLayersArePrunedAndListed) {
     auto boot = load(doc, {"block", "far"});
     EXPECT_EQ(bootstrap_prune_layers(*boot, 2), 2);
     EXPECT_EQ(boot->layer_layout.num_layers(), 1);
-    EXPECT_EQ(boot->layer_layout.index(1), 1);   // {block}
-    EXPECT_EQ(boot->layer_layout.index(2), -1);  // {far}
+    EXPECT_EQ(boot->layer_layout.index(1), 1);  // {block}
+    EXPECT_EQ(boot->layer_layout.index(2), -1); // {far}
     const Image bi = render_image(*boot);
     EXPECT_EQ(bi.channels(), 4 + 3);
 }
@@ -218,7 +224,7 @@ TEST(ShadowControls, ShadowRatioAovIsIOverIPlusS) {
     const std::string dir = make_temp_dir("ratio");
     write_frame_exr(dir + "/f.exr", *scene, img, {});
     const auto parts = read_exr(dir + "/f.exr");
-    ASSERT_EQ(parts.size(), 4u);  // rgba, shadow_block, ratio_block, zero_radiance
+    ASSERT_EQ(parts.size(), 4u); // rgba, shadow_block, ratio_block, zero_radiance
     EXPECT_EQ(parts[2].name, "ratio_block");
     EXPECT_EQ(parts[2].attributes.at("umbra/aov"), "shadow_ratio");
     EXPECT_EQ(parts[3].name, "zero_radiance");
@@ -227,17 +233,17 @@ TEST(ShadowControls, ShadowRatioAovIsIOverIPlusS) {
         for (int x = 0; x < img.width; ++x) {
             const double I = img.at(x, y, 0), S = img.at(x, y, 4);
             const double expect = I + S > 0 ? I / (I + S) : 1.0;
-            ASSERT_NEAR(parts[2].image.at(x, y, 2), expect, 1e-6);  // channel R (sorted B, G, R)
+            ASSERT_NEAR(parts[2].image.at(x, y, 2), expect, 1e-6); // channel R (sorted B, G, R)
             min_ratio = std::min(min_ratio, expect);
             const float z = parts[3].image.at(x, y, 0);
             ASSERT_GE(z, 0.0f);
             ASSERT_LE(z, 1.0f);
         }
-    EXPECT_LT(min_ratio, 0.9);  // the block's shadow is in view
+    EXPECT_LT(min_ratio, 0.9); // the block's shadow is in view
 }
 
-}  // namespace
-}  // namespace umbra::test
+} // namespace
+} // namespace umbra::test
 
 namespace umbra::test {
 namespace {
@@ -246,12 +252,13 @@ TEST(ShadowControls, SplitsByLightAndDirectIndirectSumToTheUnsplitLayer) {
     // Same seed and paths: the splits of a layer partition its contributions, so they add up to
     // the unsplit layer (up to float rounding), and each split is tagged.
     json doc = stage();
-    doc["lights"] = json::parse(R"([{"name": "sun", "type": "directional", "direction": [0.3, -1, 0.2], "irradiance": 1.5}])");
+    doc["lights"] = json::parse(
+        R"([{"name": "sun", "type": "directional", "direction": [0.3, -1, 0.2], "irradiance": 1.5}])");
     auto whole = load(doc, {"block", "fog"});
     json split = doc;
     split["shadow_layers"] = {{"split", {"light", "direct_indirect"}}};
     auto parts = load(split, {"block", "fog"});
-    ASSERT_EQ(parts->split_names.size(), 4u);  // (sun, lamp) x (direct, indirect)
+    ASSERT_EQ(parts->split_names.size(), 4u); // (sun, lamp) x (direct, indirect)
     ASSERT_EQ(parts->layer_layout.num_layers(), 3 * 4);
     whole->settings.spp = parts->settings.spp = 8;
     const Image a = render_image(*whole), b = render_image(*parts);
@@ -263,7 +270,8 @@ TEST(ShadowControls, SplitsByLightAndDirectIndirectSumToTheUnsplitLayer) {
                 for (int c = 0; c < 3; ++c) {
                     double sum = 0;
                     for (int sp = 0; sp < 4; ++sp) {
-                        const double v = b.at(x, y, LayerLayout::channel(parts->layer_layout.index(mask, sp)) + c);
+                        const double v = b.at(
+                            x, y, LayerLayout::channel(parts->layer_layout.index(mask, sp)) + c);
                         sum += v;
                         (sp % 2 ? indirect : direct) += v;
                     }
@@ -271,13 +279,13 @@ TEST(ShadowControls, SplitsByLightAndDirectIndirectSumToTheUnsplitLayer) {
                 }
     }
     for (int y = 0; y < a.height; ++y)
-        for (int x = 0; x < a.width; ++x) ASSERT_EQ(a.at(x, y, 0), b.at(x, y, 0));  // main unsplit
+        for (int x = 0; x < a.width; ++x) ASSERT_EQ(a.at(x, y, 0), b.at(x, y, 0)); // main unsplit
     EXPECT_GT(direct, 0.0);
     EXPECT_GT(indirect, 0.0);
     const auto names = layer_part_names(*parts);
-    EXPECT_EQ(names[0], "shadow_block__sun_direct");  // lights: listed ones, then area lights
+    EXPECT_EQ(names[0], "shadow_block__sun_direct"); // lights: listed ones, then area lights
     EXPECT_EQ(names[3], "shadow_block__lamp_indirect");
 }
 
-}  // namespace
-}  // namespace umbra::test
+} // namespace
+} // namespace umbra::test

@@ -20,7 +20,8 @@ MeanError escape_fraction(const MediumSet& ms, const Ray& ray, float tmax, int n
     TrackingStats ts;
     std::vector<double> v;
     v.reserve(n);
-    for (int i = 0; i < n; ++i) v.push_back(ms.delta_track(ray, 0, tmax, 0, rng, ts).collided ? 0 : 1);
+    for (int i = 0; i < n; ++i)
+        v.push_back(ms.delta_track(ray, 0, tmax, 0, rng, ts).collided ? 0 : 1);
     return mean_error(v);
 }
 

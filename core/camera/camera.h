@@ -14,6 +14,11 @@ struct Camera {
     int crop_x0 = 0, crop_y0 = 0, crop_x1 = 256, crop_y1 = 256; // [x0,x1) x [y0,y1)
 
     Ray generate_ray(float film_x, float film_y, Vec2 lens_u) const;
+    // A new resolution renders the full frame: the crop window is reset.
+    void set_resolution(int w, int h) {
+        width = w, height = h;
+        crop_x0 = crop_y0 = 0, crop_x1 = w, crop_y1 = h;
+    }
 };
 
 } // namespace umbra

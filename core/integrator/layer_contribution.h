@@ -11,8 +11,8 @@ namespace umbra {
 struct LayerContribution {
     uint32_t mask;
     Rgb value;
-    uint32_t interacted = 0;  // casters the path had interacted with (scattered AOVs)
-    int split = 0;            // layer split (per light, direct/indirect), see Scene::split_of
+    uint32_t interacted = 0; // casters the path had interacted with (scattered AOVs)
+    int split = 0;           // layer split (per light, direct/indirect), see Scene::split_of
 };
 using ContributionList = std::vector<LayerContribution>;
 

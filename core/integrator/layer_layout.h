@@ -11,15 +11,15 @@
 namespace umbra {
 
 constexpr int kMaxCasters = 16;
-constexpr int kMaxDenseCasters = 10;  // all 2^N - 1 layers; beyond this, max_order is required
+constexpr int kMaxDenseCasters = 10; // all 2^N - 1 layers; beyond this, max_order is required
 
 // Optional outputs beside the layers (SPEC §2.4).
 struct AovSettings {
-    bool shadow_ratio = false;   // I / (I + S) per layer, computed when the frame is written
-    bool scattered = false;      // per caster: main-image radiance of paths that interacted with it
-                                 // (+ "scattered": all layers' radiance of paths that interacted
-                                 // with any caster, the G of SPEC §2.5 identity 2)
-    bool zero_radiance = false;  // per pixel: share of samples that carried no radiance
+    bool shadow_ratio = false;  // I / (I + S) per layer, computed when the frame is written
+    bool scattered = false;     // per caster: main-image radiance of paths that interacted with it
+                                // (+ "scattered": all layers' radiance of paths that interacted
+                                // with any caster, the G of SPEC §2.5 identity 2)
+    bool zero_radiance = false; // per pixel: share of samples that carried no radiance
 };
 
 class LayerLayout {
@@ -58,8 +58,8 @@ private:
     int splits_ = 1;
     int channels_ = 4;
     AovSettings aovs_;
-    std::vector<int> index_;       // by mask
-    std::vector<uint32_t> masks_;  // by index
+    std::vector<int> index_;      // by mask
+    std::vector<uint32_t> masks_; // by index
 };
 
-}  // namespace umbra
+} // namespace umbra

@@ -99,8 +99,9 @@ void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted, i
 
 template <class F, class P>
 void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs,
-                              bool tracking, int depth, const Rgb& beta, Sampler& sampler, RenderStats& stats,
-                              const F& f, const P& pdf, ContributionList& out) const {
+                              bool tracking, int depth, const Rgb& beta, Sampler& sampler,
+                              RenderStats& stats, const F& f, const P& pdf,
+                              ContributionList& out) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
     const size_t n = scene_.lights.size();

@@ -41,15 +41,14 @@ private:
     template <class F, class P>
     // `tracking`: false before the first catcher vertex (casters are then ordinary objects).
     void direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs, bool tracking,
-                      int depth,
-                      const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
+                      int depth, const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
                       const P& pdf, ContributionList& out) const;
     // Traces the shadow segment from p along d for dist (infinity: to a distant light).
     void shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs, Pcg32& rng,
                     RenderStats& stats, ShadowResult* r) const;
     // Splits `value` over the layers M | s for every subset s of the partial casters (SPEC §2.3).
-    void distribute(const Rgb& value, uint32_t m, uint32_t interacted, int split, const ShadowResult& sr,
-                    ContributionList& out) const;
+    void distribute(const Rgb& value, uint32_t m, uint32_t interacted, int split,
+                    const ShadowResult& sr, ContributionList& out) const;
     // Closest surface hit, passing through skipped solid casters.
     bool intersect(const Ray& ray, uint32_t skipped, RenderStats& stats, SurfaceHit* hit) const;
     float light_select_pmf() const { return 1.0f / float(scene_.lights.size()); }

@@ -37,7 +37,7 @@ std::vector<std::string> layer_part_names(const Scene& scene) {
             }
         const int sp = layout.split(i);
         if (sp < int(scene.split_names.size()) && !scene.split_names[sp].empty()) {
-            name += "__";  // a double underscore sets the split apart from caster names
+            name += "__"; // a double underscore sets the split apart from caster names
             name += sanitize(scene.split_names[sp]);
         }
         std::string unique = name;
@@ -50,7 +50,8 @@ std::vector<std::string> layer_part_names(const Scene& scene) {
 
 std::vector<std::string> scattered_part_names(const Scene& scene) {
     std::vector<std::string> out;
-    for (int c : scene.shadow_layers.casters) out.push_back("scattered_" + sanitize(scene.objects[c].name));
+    for (int c : scene.shadow_layers.casters)
+        out.push_back("scattered_" + sanitize(scene.objects[c].name));
     return out;
 }
 
@@ -84,7 +85,7 @@ ExrPart rgb_part(const std::string& name, const Image* img, int ch,
     return {name, img, {{name + ".R", ch}, {name + ".G", ch + 1}, {name + ".B", ch + 2}}, attrs};
 }
 
-}  // namespace
+} // namespace
 
 std::vector<int> surviving_layers(const Scene& scene, const Image& image) {
     const LayerLayout& layout = scene.layer_layout;
@@ -156,17 +157,20 @@ void write_frame_exr(const std::string& path, const Scene& scene, const Image& i
     if (layout.aovs().shadow_ratio && !keep.empty()) {
         ratio.width = image.width, ratio.height = image.height;
         for (int i : keep)
-            for (const char* c : {".R", ".G", ".B"}) ratio.channel_names.push_back(names[i - 1] + c);
+            for (const char* c : {".R", ".G", ".B"})
+                ratio.channel_names.push_back(names[i - 1] + c);
         ratio.data.resize(size_t(ratio.width) * ratio.height * ratio.channels());
         for (size_t px = 0; px < size_t(ratio.width) * ratio.height; ++px)
             for (size_t k = 0; k < keep.size(); ++k)
                 for (int c = 0; c < 3; ++c) {
                     const double I = image.data[px * image.channels() + c];
-                    const double S = image.data[px * image.channels() + LayerLayout::channel(keep[k]) + c];
-                    ratio.data[px * ratio.channels() + 3 * k + c] = I + S > 0 ? float(I / (I + S)) : 1.0f;
+                    const double S =
+                        image.data[px * image.channels() + LayerLayout::channel(keep[k]) + c];
+                    ratio.data[px * ratio.channels() + 3 * k + c] =
+                        I + S > 0 ? float(I / (I + S)) : 1.0f;
                 }
         for (size_t k = 0; k < keep.size(); ++k) {
-            const std::string name = "ratio" + names[keep[k] - 1].substr(6);  // shadow_x -> ratio_x
+            const std::string name = "ratio" + names[keep[k] - 1].substr(6); // shadow_x -> ratio_x
             ExrPart p = rgb_part(name, &ratio, int(3 * k), common);
             p.attributes["umbra/casters"] = layer_caster_list(scene, layout.mask(keep[k]));
             p.attributes["umbra/aov"] = "shadow_ratio";
@@ -187,7 +191,8 @@ void write_frame_exr(const std::string& path, const Scene& scene, const Image& i
         parts.push_back(std::move(p));
     }
     if (layout.aovs().zero_radiance) {
-        ExrPart p{"zero_radiance", &image, {{"zero_radiance.Y", layout.zero_radiance_channel()}}, common};
+        ExrPart p{
+            "zero_radiance", &image, {{"zero_radiance.Y", layout.zero_radiance_channel()}}, common};
         p.attributes["umbra/casters"] = "";
         p.attributes["umbra/aov"] = "zero_radiance";
         parts.push_back(std::move(p));

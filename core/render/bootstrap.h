@@ -9,4 +9,4 @@ namespace umbra {
 // them. Returns the number of layers disabled. No-op without a threshold or bootstrap spp.
 int bootstrap_prune_layers(Scene& scene, int threads);
 
-}  // namespace umbra
+} // namespace umbra

@@ -7,7 +7,7 @@ inline __attribute__((always_inline)) uint32_t reverse_bits(uint32_t x) {
     x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
     x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
     x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-    return __builtin_bswap32(x);  // the byte order, in one instruction
+    return __builtin_bswap32(x); // the byte order, in one instruction
 }
 
 // Laine-Karras style permutation: each output bit depends only on lower input bits, so applied to

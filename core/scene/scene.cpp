@@ -25,9 +25,9 @@ void Scene::update_layer_layout() {
             split_names.push_back(l);
         }
     }
-    layer_layout = LayerLayout(int(shadow_layers.casters.size()), shadow_layers.max_order,
-                               shadow_layers.aovs, shadow_layers.disabled_layers,
-                               int(split_names.size()));
+    layer_layout =
+        LayerLayout(int(shadow_layers.casters.size()), shadow_layers.max_order, shadow_layers.aovs,
+                    shadow_layers.disabled_layers, int(split_names.size()));
 }
 
 void Scene::finalize() {

@@ -37,8 +37,8 @@ struct ShadowLayerSettings {
     float prune_threshold = 0;           // relative to the main image's energy; 0: off
     int bootstrap_spp = 0;               // 0: no bootstrap pass
     AovSettings aovs;
-    bool split_by_light = false;           // a layer per light (DVP19's optional axes)
-    bool split_direct_indirect = false;    // a layer for light reaching the first vertex, and the rest
+    bool split_by_light = false;        // a layer per light (DVP19's optional axes)
+    bool split_direct_indirect = false; // a layer for light reaching the first vertex, and the rest
     std::vector<uint32_t> disabled_layers; // set by a bootstrap pass
 };
 

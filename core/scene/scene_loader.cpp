@@ -410,7 +410,8 @@ void Loader::read_shadow_layers(const JsonNode& n) {
     auto names = [&](const char* key, std::vector<std::pair<std::string, std::string>>& out) {
         if (auto a = n.get(key)) {
             a->expect_array();
-            for (size_t i = 0; i < a->size(); ++i) out.push_back({(*a)[i].string(), (*a)[i].path()});
+            for (size_t i = 0; i < a->size(); ++i)
+                out.push_back({(*a)[i].string(), (*a)[i].path()});
         }
     };
     names("catchers", catcher_names_);
@@ -419,19 +420,27 @@ void Loader::read_shadow_layers(const JsonNode& n) {
         a->expect_array();
         for (size_t i = 0; i < a->size(); ++i) {
             const std::string v = (*a)[i].string();
-            if (v == "light") sl.split_by_light = true;
-            else if (v == "direct_indirect") sl.split_direct_indirect = true;
-            else (*a)[i].fail("unknown split '" + v + "'; allowed: light, direct_indirect");
+            if (v == "light")
+                sl.split_by_light = true;
+            else if (v == "direct_indirect")
+                sl.split_direct_indirect = true;
+            else
+                (*a)[i].fail("unknown split '" + v + "'; allowed: light, direct_indirect");
         }
     }
     if (auto a = n.get("aovs")) {
         a->expect_array();
         for (size_t i = 0; i < a->size(); ++i) {
             const std::string v = (*a)[i].string();
-            if (v == "shadow_ratio") sl.aovs.shadow_ratio = true;
-            else if (v == "scattered") sl.aovs.scattered = true;
-            else if (v == "zero_radiance") sl.aovs.zero_radiance = true;
-            else (*a)[i].fail("unknown AOV '" + v + "'; allowed: shadow_ratio, scattered, zero_radiance");
+            if (v == "shadow_ratio")
+                sl.aovs.shadow_ratio = true;
+            else if (v == "scattered")
+                sl.aovs.scattered = true;
+            else if (v == "zero_radiance")
+                sl.aovs.zero_radiance = true;
+            else
+                (*a)[i].fail("unknown AOV '" + v +
+                             "'; allowed: shadow_ratio, scattered, zero_radiance");
         }
     }
     const float p = float(n.number_or("skip_probability", 0.5, 0.01, 0.99));
@@ -598,6 +607,20 @@ std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std
             name + ": not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
     }
     return Loader(name, base_dir, edits).load(doc);
+}
+
+std::vector<std::string> split_names(const std::string& list) {
+    std::vector<std::string> out;
+    std::string cur;
+    for (char c : list + ",") {
+        if (c != ',') {
+            cur += c;
+            continue;
+        }
+        if (!cur.empty()) out.push_back(cur);
+        cur.clear();
+    }
+    return out;
 }
 
 std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits) {

@@ -20,6 +20,8 @@ struct SceneEdits {
 };
 
 std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits = {});
+// "a,b,,c" -> {"a", "b", "c"}: the comma-separated names of --casters.
+std::vector<std::string> split_names(const std::string& list);
 // `name` appears in messages; relative asset paths resolve against `base_dir`.
 std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
                                               const std::string& base_dir,

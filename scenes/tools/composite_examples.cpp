@@ -33,7 +33,7 @@ Rgb rgb(const ExrPartData& p, int x, int y) {
     return {p.image.at(x, y, r), p.image.at(x, y, g), p.image.at(x, y, b)};
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
     if (argc != 4) {
@@ -63,12 +63,24 @@ int main(int argc, char** argv) {
                     const Rgb i = rgb(*I, x, y), s = rgb(*S, x, y);
                     Rgb v;
                     switch (k) {
-                    case 0: v = i; break;                                      // I
-                    case 1: v = s; break;                                      // S
-                    case 2: v = i + s; break;                                  // shadow removed
-                    case 3: v = i + s * 0.6f; break;                           // shadow faded to 40 %
-                    case 4: v = i + s - s * Rgb(0.25f, 0.45f, 1.0f); break;    // shadow tinted blue
-                    case 5: v = rgb(*ratio, x, y); break;                      // I / (I + S)
+                    case 0:
+                        v = i;
+                        break; // I
+                    case 1:
+                        v = s;
+                        break; // S
+                    case 2:
+                        v = i + s;
+                        break; // shadow removed
+                    case 3:
+                        v = i + s * 0.6f;
+                        break; // shadow faded to 40 %
+                    case 4:
+                        v = i + s - s * Rgb(0.25f, 0.45f, 1.0f);
+                        break; // shadow tinted blue
+                    case 5:
+                        v = rgb(*ratio, x, y);
+                        break; // I / (I + S)
                     }
                     img.data[(size_t(y) * w + x) * 3] = v.x;
                     img.data[(size_t(y) * w + x) * 3 + 1] = v.y;

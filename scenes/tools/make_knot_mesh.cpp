@@ -14,19 +14,31 @@ namespace {
 struct V {
     double x, y, z;
 };
-V operator+(V a, V b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-V operator-(V a, V b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-V operator*(V a, double s) { return {a.x * s, a.y * s, a.z * s}; }
-V cross(V a, V b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-double dot(V a, V b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-V normalize(V a) { return a * (1 / std::sqrt(dot(a, a))); }
+V operator+(V a, V b) {
+    return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+V operator-(V a, V b) {
+    return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+V operator*(V a, double s) {
+    return {a.x * s, a.y * s, a.z * s};
+}
+V cross(V a, V b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+double dot(V a, V b) {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+V normalize(V a) {
+    return a * (1 / std::sqrt(dot(a, a)));
+}
 
 V knot(double t, int p, int q) {
     const double r = 0.55 + 0.25 * std::cos(q * t);
     return {r * std::cos(p * t), 0.25 * std::sin(q * t), r * std::sin(p * t)};
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
     std::string out;
@@ -39,26 +51,34 @@ int main(int argc, char** argv) {
             return 2;
         }
         const char* v = argv[++i];
-        if (a == "--out") out = v;
-        else if (a == "--p") p = std::atoi(v);
-        else if (a == "--q") q = std::atoi(v);
-        else if (a == "--segments") segments = std::atoi(v);
-        else if (a == "--sides") sides = std::atoi(v);
-        else if (a == "--radius") radius = std::atof(v);
+        if (a == "--out")
+            out = v;
+        else if (a == "--p")
+            p = std::atoi(v);
+        else if (a == "--q")
+            q = std::atoi(v);
+        else if (a == "--segments")
+            segments = std::atoi(v);
+        else if (a == "--sides")
+            sides = std::atoi(v);
+        else if (a == "--radius")
+            radius = std::atof(v);
         else {
             std::fprintf(stderr, "make_knot_mesh: unknown argument %s\n", a.c_str());
             return 2;
         }
     }
     if (out.empty() || segments < 8 || sides < 3 || radius <= 0) {
-        std::fprintf(stderr, "usage: make_knot_mesh --out FILE.obj [--p P] [--q Q] [--segments N] [--sides N] [--radius R]\n");
+        std::fprintf(stderr, "usage: make_knot_mesh --out FILE.obj [--p P] [--q Q] [--segments N] "
+                             "[--sides N] [--radius R]\n");
         return 2;
     }
     // Parallel-transport frames along the closed curve; the twist left at the end is spread
     // evenly so that the last ring matches the first and the tube closes without a seam.
     std::vector<V> c(segments), tan(segments), nrm(segments);
     for (int i = 0; i < segments; ++i) c[i] = knot(2 * M_PI * i / segments, p, q);
-    for (int i = 0; i < segments; ++i) tan[i] = normalize(c[(i + 1) % segments] - c[(i + segments - 1) % segments]);
+    for (int i = 0; i < segments; ++i)
+        tan[i] = normalize(c[(i + 1) % segments] - c[(i + segments - 1) % segments]);
     V n0 = normalize(cross(tan[0], {0, 1, 0.3}));
     nrm[0] = n0;
     for (int i = 1; i < segments; ++i) {
