@@ -49,3 +49,40 @@ TEST(ExrIo, UnwritableDestinationFailsCleanly) {
 
 } // namespace
 } // namespace umbra::test
+
+#include "core/film/frame_buffer.h"
+
+namespace umbra::test {
+namespace {
+
+TEST(FrameBuffer, RefusesMalformedTileResults) {
+    FrameBuffer fb(4, 4, 4 + 3 * 2, 2);
+    TileResult t;
+    t.task = {0, 0, 0, 2, 2, 0, 4};
+    t.channels = 10;
+    t.num_layers = 2;
+    t.base_channels = 4;
+    t.sums.assign(4 * 4, 1.0);
+    t.layer_begin = {0, 1, 1, 1, 1};
+    t.layers = {{1, {1, 2, 3}}};
+    EXPECT_NO_THROW(fb.merge(t));
+    TileResult bad = t;
+    bad.layer_begin = {0, 1, 0, 1, 1}; // not ordered: resolve would read out of bounds
+    EXPECT_THROW(fb.merge(bad), std::invalid_argument);
+    bad = t;
+    bad.layers[0].layer = 3; // a layer the frame lacks
+    EXPECT_THROW(fb.merge(bad), std::invalid_argument);
+    bad = t;
+    bad.task.sample_end = 0; // empty sample range
+    EXPECT_THROW(fb.merge(bad), std::invalid_argument);
+    bad = t;
+    bad.task.x1 = 9; // outside the frame
+    EXPECT_THROW(fb.merge(bad), std::invalid_argument);
+    const Image img =
+        fb.resolve({"R", "G", "B", "A", "l1.R", "l1.G", "l1.B", "l2.R", "l2.G", "l2.B"});
+    EXPECT_FLOAT_EQ(img.at(0, 0, 5), 0.5f); // layer 1 green: 2 / 4 samples
+    EXPECT_FLOAT_EQ(img.at(1, 0, 4), 0.0f);
+}
+
+} // namespace
+} // namespace umbra::test

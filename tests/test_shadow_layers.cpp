@@ -212,3 +212,38 @@ TEST(ShadowLayers, LayersBeyondMaxOrderAreAbsentAndOthersUnchanged) {
 
 } // namespace
 } // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+TEST(ShadowLayers, EmissiveCasterIsRemovedWithItsLight) {
+    // The lamp itself is the caster: a path that skips it must not gather its light either.
+    auto doc = nlohmann::json::parse(stage(kSolid));
+    // The lamp hangs in view, between the camera and the floor, under a point light.
+    doc["objects"][1]["transform"][2]["translate"] = {0.0, 2.0, 0.6};
+    doc["lights"] = nlohmann::json::parse(
+        R"([{"type": "point", "position": [0.1, 3.0, 0.7], "intensity": 10}])");
+    expect_identity(doc.dump(), {"lamp"}, "lamp",
+                    {{+1, removed({"lamp"})}, {-1, removed({}, {"lamp"})}});
+}
+
+TEST(ShadowLayers, AlphaCountsSkippedCasters) {
+    // A caster sphere against an empty background: every sample that meets it is coverage, the
+    // skipped half included.
+    auto scene = load_scene_from_string(R"({
+      "render": {"resolution": [16, 16], "spp": 8, "filter": {"type": "box"}},
+      "camera": {"eye": [0, 0, 3], "target": [0, 0, 0], "fov": 60},
+      "objects": [{"name": "ball", "shape": {"type": "sphere", "radius": 1}, "material": {"type": "diffuse"}},
+                  {"name": "fog", "medium": {"type": "homogeneous", "density": 50, "albedo": 0.5},
+                   "transform": {"scale": 0.3}}],
+      "lights": [{"type": "point", "position": [0, 3, 3], "intensity": 5}],
+      "shadow_layers": {"casters": ["ball", "fog"]}
+    })",
+                                        "alpha.json", ".");
+    const Image img = render_image(*scene);
+    EXPECT_EQ(img.at(8, 8, 3), 1.0f); // the centre sees the ball (and the fog inside it)
+    EXPECT_EQ(img.at(0, 0, 3), 0.0f); // the corner sees nothing
+}
+
+} // namespace
+} // namespace umbra::test

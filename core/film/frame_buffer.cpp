@@ -34,6 +34,11 @@ void FrameBuffer::merge(const TileResult& tile) {
         tile.base_channels < 4 || tile.sums.size() != px_count * tile.base_channels ||
         tile.layer_begin.size() != px_count + 1 || tile.layer_begin.back() != tile.layers.size())
         throw std::invalid_argument("tile result does not fit the frame");
+    if (t.x0 >= t.x1 || t.y0 >= t.y1 || t.sample_end <= t.sample_begin || t.sample_begin < 0)
+        throw std::invalid_argument("tile result has an empty pixel or sample range");
+    for (size_t p = 0; p < px_count; ++p)
+        if (tile.layer_begin[p] > tile.layer_begin[p + 1])
+            throw std::invalid_argument("tile result's layer index is not ordered");
     for (const LayerSum& l : tile.layers)
         if (l.layer < 1 || int(l.layer) > num_layers_)
             throw std::invalid_argument("tile result names a layer the frame lacks");
@@ -65,7 +70,15 @@ Image FrameBuffer::resolve(std::vector<std::string> channel_names) const {
         for (int c = 0; c < 4; ++c) out[c] = float(b[c] * inv);
         for (int c = 4; c < base_channels_; ++c) out[layer_end + c - 4] = float(b[c] * inv);
     }
-    for (const SparseChunk& ch : chunks_) {
+    // Chunks of one pixel (disjoint sample ranges) are added in sample order, whatever order the
+    // tiles arrived in, so the bits do not depend on arrival.
+    std::vector<const SparseChunk*> order;
+    for (const SparseChunk& ch : chunks_) order.push_back(&ch);
+    std::stable_sort(order.begin(), order.end(), [](const SparseChunk* a, const SparseChunk* b) {
+        return a->task.sample_begin < b->task.sample_begin;
+    });
+    for (const SparseChunk* chp : order) {
+        const SparseChunk& ch = *chp;
         const TileTask& t = ch.task;
         for (int y = t.y0; y < t.y1; ++y)
             for (int x = t.x0; x < t.x1; ++x) {

@@ -69,8 +69,9 @@ struct Accel::Impl {
     }
 };
 
-Accel::Accel() : impl_(std::make_unique<Impl>()) {
+Accel::Accel(bool robust) : impl_(std::make_unique<Impl>()) {
     impl_->scene = rtcNewScene(shared_device());
+    if (robust) rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
 }
 

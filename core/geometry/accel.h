@@ -17,7 +17,9 @@ struct SurfaceHit {
 
 class Accel {
 public:
-    Accel();
+    // `robust`: Embree's watertight traversal (no ray slips between two triangles through their
+    // shared edge), for meshes whose crossings are counted, like medium boundaries.
+    explicit Accel(bool robust = false);
     ~Accel();
     Accel(const Accel&) = delete;
     Accel& operator=(const Accel&) = delete;

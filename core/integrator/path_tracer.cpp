@@ -107,6 +107,12 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterS
     const size_t n = scene_.lights.size();
     const size_t li = std::min(size_t(u_light * float(n)), n - 1);
     const Light& light = scene_.lights[li];
+    // The emission of a skipped caster is gone for this path (it is removed, alpha_c = 0), as
+    // the BSDF-sampled rays that pass through it already see.
+    if (light.object >= 0) {
+        const int c = scene_.objects[light.object].caster;
+        if (c >= 0 && (cs.skipped >> c & 1)) return;
+    }
     LightSample ls;
     if (!sample_light(light, p, u, &ls) || ls.pdf <= 0) return;
     const Rgb fv = f(ls.wi);
@@ -194,6 +200,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 ev = media.delta_track(ray, tmin, tmax, ignored_media, rng, ts);
                 if (!ev.collided) break;
                 const int c = scene_.medium_caster[ev.medium];
+                // Alpha counts what the camera meets, skipped or not: the skipped half of the
+                // paths is reweighted in the layers, not in the main image's coverage.
+                if (depth == 0) result.alpha = 1;
                 if (!is_fresh(c) || !skip_caster(c)) break;
                 tmin = ev.t;
             }
@@ -231,6 +240,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
         } else {
             const SceneObject& obj = scene_.objects[hit.object];
             const Vec3 p = ray.at(hit.t);
+            if (depth == 0) result.alpha = 1;
             if (is_fresh(obj.caster) && skip_caster(obj.caster)) {
                 // Pass through: not a bounce, and MIS still refers to the last real vertex.
                 ray.o = p + ray.d * (1e-4f * std::max(1.0f, max_component(max(p, -p))));

@@ -9,6 +9,7 @@
 #include <ImfOutputPart.h>
 #include <ImfPartType.h>
 #include <ImfStringAttribute.h>
+#include <atomic>
 #include <fcntl.h>
 #include <filesystem>
 #include <stdexcept>
@@ -52,6 +53,10 @@ void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
     tmp_name += dest.filename().string();
     tmp_name += ".tmp-";
     tmp_name += std::to_string(::getpid());
+    // Unique per call too: two threads writing the same frame must not share a temp file.
+    static std::atomic<unsigned> serial{0};
+    tmp_name += '-';
+    tmp_name += std::to_string(serial++);
     const std::string tmp = (dir / tmp_name).string();
     try {
         {

@@ -1,9 +1,11 @@
 #include "core/media/homogeneous_medium.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <tuple>
 #include <unordered_map>
+#include <vector>
 
 namespace umbra {
 
@@ -27,7 +29,7 @@ void HomogeneousBoxMedium::march(const Ray& ray, float tmin, float tmax,
 
 HomogeneousMeshMedium::HomogeneousMeshMedium(float sigma_t, TriangleMesh mesh)
     : sigma_t_(sigma_t), mesh_(std::make_unique<TriangleMesh>(std::move(mesh))),
-      accel_(std::make_unique<Accel>()) {
+      accel_(std::make_unique<Accel>(true)) {
     accel_->add_mesh(*mesh_, 0);
     accel_->commit();
     for (const Vec3& p : mesh_->positions) bounds_.extend(p);
@@ -38,15 +40,21 @@ void HomogeneousMeshMedium::march(const Ray& ray, float tmin, float tmax,
     if (sigma_t_ <= 0) return;
     float b0 = tmin, b1 = kInfinity;
     if (!bounds_.intersect(ray, b0, b1)) return;
-    // All crossings from tmin on; their parity tells whether the ray starts inside.
-    float crossings[64];
-    int n = 0;
+    // All crossings from tmin on (uncapped: a wrong parity would flip inside and outside for the
+    // rest of the ray); their parity tells whether the ray starts inside.
+    thread_local std::vector<float> crossings;
+    crossings.clear();
     float t = tmin;
     SurfaceHit hit;
-    while (n < 64 && accel_->intersect(ray, t, kInfinity, &hit)) {
-        crossings[n++] = hit.t;
-        t = hit.t * (1 + 1e-6f) + 1e-6f;
+    while (accel_->intersect(ray, t, kInfinity, &hit)) {
+        // A ray through a shared edge may report both triangles at the same distance: that is
+        // one crossing, not two.
+        if (crossings.empty() || hit.t - crossings.back() > 1e-6f * (1 + std::fabs(hit.t)))
+            crossings.push_back(hit.t);
+        t = std::nextafter(hit.t, kInfinity);
+        if (crossings.size() > 100000) break; // a degenerate mesh; give up rather than loop
     }
+    const int n = int(crossings.size());
     bool inside = (n % 2) == 1;
     float start = tmin;
     for (int i = 0; i <= n; ++i) {

@@ -36,7 +36,7 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
         for (int x = task.x0; x < task.x1; ++x) {
             double* px = &result.sums[(size_t(y - task.y0) * task.width() + (x - task.x0)) * base];
             // AOV channel c of the frame is base channel c - 3 * layers of the tile.
-            double* aov = px - 3 * result.num_layers;
+            const int aov_shift = 3 * result.num_layers;
             for (int s = task.sample_begin; s < task.sample_end; ++s) {
                 Sampler sampler({scene.settings.seed, task.frame, x, y, uint32_t(s)});
                 const Vec2 off = filter.sample(sampler.get2d());
@@ -59,7 +59,7 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                 }
                 if (!any) {
                     ++stats.zero_radiance_paths;
-                    if (zrp_ch >= 0) aov[zrp_ch] += 1;
+                    if (zrp_ch >= 0) px[zrp_ch - aov_shift] += 1;
                 }
                 for (const LayerContribution& c : contributions) {
                     const int li = layout.index(c.mask, c.split);
@@ -77,11 +77,12 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                     d[1] += c.value.y;
                     d[2] += c.value.z;
                     if (scattered && c.interacted) {
-                        double* g = aov + layout.scattered_all_channel();
+                        double* g = px + (layout.scattered_all_channel() - aov_shift);
                         g[0] += c.value.x, g[1] += c.value.y, g[2] += c.value.z;
                         if (c.mask == 0)
                             for (uint32_t m = c.interacted; m; m &= m - 1) {
-                                double* e = aov + layout.scattered_channel(std::countr_zero(m));
+                                double* e = px + (layout.scattered_channel(std::countr_zero(m)) -
+                                                  aov_shift);
                                 e[0] += c.value.x, e[1] += c.value.y, e[2] += c.value.z;
                             }
                     }
