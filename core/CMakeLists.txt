@@ -17,6 +17,7 @@ add_library(umbra_core STATIC
   scene/scene_loader.cpp
   film/filter.cpp
   film/frame_buffer.cpp
+  film/tile_codec.cpp
   integrator/layer_layout.cpp
   integrator/path_tracer.cpp
   render/render_tile.cpp
