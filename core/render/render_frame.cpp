@@ -8,10 +8,6 @@
 
 namespace umbra {
 
-std::vector<std::string> main_channel_names() {
-    return {"R", "G", "B", "A"};
-}
-
 FrameBuffer render_frame(const Scene& scene, const FrameOptions& options) {
     const Camera& cam = scene.camera;
     const std::vector<TileTask> tasks =

@@ -18,7 +18,5 @@ struct FrameOptions {
 // is bit-identical for any tile size and thread count.
 FrameBuffer render_frame(const Scene& scene, const FrameOptions& options);
 
-// Channel names of the main image.
-std::vector<std::string> main_channel_names();
 
 } // namespace umbra

@@ -10,7 +10,6 @@ int Scene::find_object(const std::string& name) const {
 
 void Scene::update_layer_layout() {
     split_names.clear();
-    lights_for_split = std::max<size_t>(1, lights.size());
     const std::vector<std::string> by_light = [&] {
         std::vector<std::string> v;
         if (!shadow_layers.split_by_light) return std::vector<std::string>{""};

@@ -80,11 +80,10 @@ struct Scene {
     // Split index of light reaching a path through light `light` (-1: unknown) after `depth`
     // scattering events (<= 1: direct).
     int split_of(int light, int depth) const {
-        const int lights = shadow_layers.split_by_light ? int(lights_for_split) : 1;
-        const int l = shadow_layers.split_by_light ? std::max(0, std::min(light, lights - 1)) : 0;
+        const int n = shadow_layers.split_by_light ? std::max(1, int(lights.size())) : 1;
+        const int l = shadow_layers.split_by_light ? std::max(0, std::min(light, n - 1)) : 0;
         return shadow_layers.split_direct_indirect ? 2 * l + (depth > 1 ? 1 : 0) : l;
     }
-    size_t lights_for_split = 1;
 
     int find_object(const std::string& name) const;
     // Builds the Embree scene, area-light tables and the medium set. Called once after loading.
