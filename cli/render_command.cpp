@@ -8,9 +8,9 @@
 
 #include "cli/progress.h"
 #include "core/io/frame_output.h"
+#include "core/job/local_job.h"
+#include "core/scene/scene_assets.h"
 #include "core/io/png_io.h"
-#include "core/render/bootstrap.h"
-#include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"
 
 namespace umbra::cli {
@@ -26,7 +26,7 @@ struct RenderArgs {
     long long seed = -1;
     bool quiet = false;
     bool no_preview = false;
-    std::string casters;
+    std::string casters, frames;
     bool casters_given = false;
     std::vector<std::string> remove, black;
 };
@@ -54,104 +54,115 @@ std::string fmt_rate(double v) {
     return buf;
 }
 
-int run_render(const RenderArgs& a) {
-    std::unique_ptr<Scene> scene;
-    try {
-        SceneEdits edits;
-        edits.remove = a.remove;
-        edits.black = a.black;
-        if (a.casters_given) {
-            edits.override_casters = true;
-            edits.casters = split_names(a.casters);
+void write_previews(const std::string& out, const Scene& scene, const Image& img,
+                    std::string* written) {
+    std::string png = std::filesystem::path(out).replace_extension(".png").string();
+    write_png_preview(png, img);
+    *written = png;
+    // One preview per shadow layer while there are few of them (a 1023-layer render should not
+    // litter the folder); the EXR holds them all.
+    const auto parts = layer_part_names(scene);
+    if (parts.size() <= 7)
+        for (size_t i = 0; i < parts.size(); ++i) {
+            const int ch = LayerLayout::channel(int(i) + 1);
+            const std::string lp = std::filesystem::path(out).replace_extension("").string() + "." +
+                                   parts[i] + ".png";
+            write_png_preview(lp, img, ch, ch + 1, ch + 2);
+            *written += ", " + lp;
         }
-        scene = load_scene(a.scene, edits);
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "umbra: error: %s\n", e.what());
+}
+
+int run_render(const RenderArgs& a) {
+    JobSpec spec;
+    spec.spp = a.spp;
+    spec.tile = a.tile;
+    spec.seed = a.seed;
+    if (a.casters_given) {
+        spec.override_casters = true;
+        spec.casters = split_names(a.casters);
+    }
+    if (!a.resolution.empty() && !parse_resolution(a.resolution, &spec.width, &spec.height)) {
+        std::fprintf(stderr, "umbra: error: --resolution '%s': expected WxH, e.g. 256x256\n",
+                     a.resolution.c_str());
         return 2;
     }
-    if (a.spp > 0) scene->settings.spp = a.spp;
-    if (!a.resolution.empty()) {
-        int w, h;
-        if (!parse_resolution(a.resolution, &w, &h)) {
-            std::fprintf(stderr, "umbra: error: --resolution '%s': expected WxH, e.g. 256x256\n",
-                         a.resolution.c_str());
+    if (!a.frames.empty()) {
+        std::string err;
+        if (!parse_frame_spec(a.frames, &spec.first_frame, &spec.last_frame, &err)) {
+            std::fprintf(stderr, "umbra: error: --frames %s\n", err.c_str());
             return 2;
         }
-        scene->camera.set_resolution(w, h);
     }
-    if (a.seed >= 0) scene->settings.seed = uint64_t(a.seed);
-
-    std::string out = a.output;
-    if (out.empty()) out = std::filesystem::path(a.scene).stem().string() + ".exr";
-    const std::filesystem::path out_dir = std::filesystem::path(out).parent_path();
-    if (!out_dir.empty() && !std::filesystem::is_directory(out_dir)) {
-        std::fprintf(stderr, "umbra: error: output folder '%s' does not exist\n", out_dir.c_str());
-        return 2;
-    }
-
+    spec.output = a.output;
+    if (spec.output.empty()) spec.output = std::filesystem::path(a.scene).stem().string() + ".exr";
+    spec.remove = a.remove;
+    spec.black = a.black;
     const unsigned threads =
         a.threads > 0 ? unsigned(a.threads) : std::max(1u, std::thread::hardware_concurrency());
-    if (!a.quiet)
-        std::fprintf(
-            stderr,
-            "umbra: rendering %s: %dx%d, %d spp, %u threads, %dpx tiles, %d casters, %d layers\n",
-            a.scene.c_str(), scene->camera.width, scene->camera.height, scene->settings.spp,
-            threads, a.tile, int(scene->shadow_layers.casters.size()),
-            scene->layer_layout.num_layers());
-    if (scene->shadow_layers.bootstrap_spp > 0 && scene->shadow_layers.prune_threshold > 0) {
-        const int n = bootstrap_prune_layers(*scene, int(threads));
-        if (!a.quiet)
-            std::fprintf(stderr, "umbra: bootstrap pass (%d spp) disabled %d of %d layers\n",
-                         scene->shadow_layers.bootstrap_spp, n,
-                         n + scene->layer_layout.num_layers());
-    }
-    Progress progress("render", a.quiet);
-    FrameOptions fo;
-    fo.threads = int(threads);
-    fo.tile_size = a.tile;
-    fo.on_progress = [&](size_t d, size_t t) { progress.update(d, t); };
-    const auto start = std::chrono::steady_clock::now();
-    const FrameBuffer fb = render_frame(*scene, fo);
-    const double secs =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    progress.finish();
-
-    const Image img = fb.resolve(frame_channel_names(*scene));
-    const RenderStats& st = fb.stats();
-    const double zrp = st.samples ? 100.0 * double(st.zero_radiance_paths) / double(st.samples) : 0;
-    FrameMetadata meta;
-    meta.render_seconds = secs;
-    meta.stats = st;
-    meta.extra["umbra/scene"] = a.scene;
+    // Load the first frame up front: a bad scene, or a missing per-frame asset, fails before
+    // anything is rendered.
+    std::unique_ptr<Scene> scene;
     try {
-        write_frame_exr(out, *scene, img, meta);
+        scene = load_job_frame(a.scene, spec, spec.first_frame, nullptr, int(threads), false);
+        resolve_job_spec(spec, scene->frames);
+        if (spec.last_frame > spec.first_frame)
+            list_scene_assets(a.scene, spec.first_frame, spec.last_frame, false);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra: error: %s\n", e.what());
-        return 1;
+        return 2;
     }
-    std::string png;
-    if (!a.no_preview) {
-        png = std::filesystem::path(out).replace_extension(".png").string();
-        try {
-            write_png_preview(png, img);
-            // One preview per shadow layer while there are few of them (a 1023-layer render
-            // should not litter the folder); the EXR holds them all.
-            const auto parts = layer_part_names(*scene);
-            if (parts.size() <= 7)
-                for (size_t i = 0; i < parts.size(); ++i) {
-                    const int ch = LayerLayout::channel(int(i) + 1);
-                    const std::string lp =
-                        std::filesystem::path(out).replace_extension("").string() + "." + parts[i] +
-                        ".png";
-                    write_png_preview(lp, img, ch, ch + 1, ch + 2);
-                    png += ", " + lp;
-                }
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "umbra: error: %s\n", e.what());
-            return 1;
+    for (int f : {spec.first_frame, spec.last_frame}) {
+        const std::filesystem::path dir =
+            std::filesystem::path(frame_output_path(spec.output, f)).parent_path();
+        if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+            std::fprintf(stderr, "umbra: error: output folder '%s' does not exist\n", dir.c_str());
+            return 2;
         }
     }
-    if (!a.quiet) {
+    const int nframes = spec.last_frame - spec.first_frame + 1;
+    if (!a.quiet)
+        std::fprintf(stderr,
+                     "umbra: rendering %s: %d frame%s (%d-%d), %dx%d, %d spp, %u threads, %dpx "
+                     "tiles, %d casters, %d layers\n",
+                     a.scene.c_str(), nframes, nframes == 1 ? "" : "s", spec.first_frame,
+                     spec.last_frame, scene->camera.width, scene->camera.height, scene->settings.spp,
+                     threads, a.tile,
+                     int(scene->shadow_layers.casters.size()), scene->layer_layout.num_layers());
+    Progress progress("render", a.quiet);
+    int status = 0;
+    RenderStats total;
+    double total_secs = 0;
+    LocalJobHooks hooks;
+    hooks.on_frame_start = [&](const Scene& s) {
+        if (!a.quiet && nframes > 1) progress.set_label("frame " + std::to_string(s.frame));
+        if (!a.quiet && !s.shadow_layers.disabled_layers.empty())
+            std::fprintf(stderr, "umbra: bootstrap pass (%d spp) disabled %d layers\n",
+                         s.shadow_layers.bootstrap_spp, int(s.shadow_layers.disabled_layers.size()));
+    };
+    hooks.on_progress = [&](size_t d, size_t t) { progress.update(d, t); };
+    hooks.on_frame_done = [&](const Scene& s, const std::string& path, const Image& img,
+                              const RenderStats& st, double secs) {
+        progress.finish();
+        total.add(st);
+        total_secs += secs;
+        std::string png;
+        if (!a.no_preview) write_previews(path, s, img, &png);
+        if (!a.quiet)
+            std::fprintf(stderr, "umbra: wrote %s%s%s\n", path.c_str(), png.empty() ? "" : " and ",
+                         png.c_str());
+    };
+    try {
+        run_local_job(a.scene, spec, int(threads), hooks, std::move(scene));
+    } catch (const std::exception& e) {
+        progress.finish();
+        std::fprintf(stderr, "umbra: error: %s\n", e.what());
+        status = 1;
+    }
+    if (status == 0 && !a.quiet) {
+        const RenderStats& st = total;
+        const double secs = total_secs;
+        const double zrp =
+            st.samples ? 100.0 * double(st.zero_radiance_paths) / double(st.samples) : 0;
         const double rays = double(st.rays + st.shadow_rays);
         std::fprintf(
             stderr,
@@ -162,10 +173,8 @@ int run_render(const RenderArgs& a) {
             st.invalid_samples
                 ? (", " + std::to_string(st.invalid_samples) + " invalid samples dropped").c_str()
                 : "");
-        std::fprintf(stderr, "umbra: wrote %s%s%s\n", out.c_str(), png.empty() ? "" : " and ",
-                     png.c_str());
     }
-    return 0;
+    return status;
 }
 
 } // namespace
@@ -175,7 +184,11 @@ void add_render_command(CLI::App& app) {
     CLI::App* cmd = app.add_subcommand(
         "render", "Render a scene locally into a multi-part EXR (+ PNG preview)");
     cmd->add_option("scene", args->scene, "Scene file (JSON)")->required();
-    cmd->add_option("-o,--output", args->output, "Output EXR path (default: SCENE_NAME.exr)");
+    cmd->add_option("-o,--output", args->output,
+                    "Output EXR path; #### is replaced by the frame number (default: "
+                    "SCENE_NAME.exr)");
+    cmd->add_option("--frames", args->frames,
+                    "Frames to render: F or A-B (default: the scene's render.frames, else 1)");
     cmd->add_option("--spp", args->spp, "Samples per pixel (overrides the scene)")
         ->check(CLI::Range(1, 1 << 20));
     cmd->add_option("--resolution", args->resolution, "Resolution WxH (overrides the scene)");

@@ -15,6 +15,8 @@ add_library(umbra_core STATIC
   scene/json_node.cpp
   scene/scene.cpp
   scene/scene_loader.cpp
+  scene/sequence.cpp
+  scene/scene_assets.cpp
   film/filter.cpp
   film/frame_buffer.cpp
   film/tile_codec.cpp
@@ -26,6 +28,9 @@ add_library(umbra_core STATIC
   io/exr_io.cpp
   io/png_io.cpp
   io/frame_output.cpp
+  job/job_spec.cpp
+  job/frame_assembly.cpp
+  job/local_job.cpp
 )
 target_include_directories(umbra_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(umbra_core PUBLIC cxx_std_20)

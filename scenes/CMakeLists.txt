@@ -17,7 +17,21 @@ add_custom_command(
   COMMAND make_knot_mesh --out ${DRAGON_MESH} --p 2 --q 3 --segments 240 --sides 20 --radius 0.13
   DEPENDS make_knot_mesh
   COMMENT "Generating the closed knot mesh of dragon-medium")
-add_custom_target(scene_assets ALL DEPENDS ${CORNELL_SMOKE_VDB} ${DRAGON_MESH})
+# manhole: one VDB per frame of the sequence (render.frames [1, 24]).
+set(MANHOLE_VDBS)
+foreach(frame RANGE 1 24)
+  string(LENGTH "${frame}" len)
+  math(EXPR pad "4 - ${len}")
+  string(REPEAT "0" ${pad} zeros)
+  set(vdb ${CMAKE_CURRENT_SOURCE_DIR}/manhole/smoke.${zeros}${frame}.vdb)
+  add_custom_command(
+    OUTPUT ${vdb}
+    COMMAND make_smoke --out ${vdb} --kind manhole --frame ${frame} --frames 24 --res 96 --seed 11
+    DEPENDS make_smoke
+    COMMENT "Generating manhole smoke, frame ${frame} (OpenVDB)")
+  list(APPEND MANHOLE_VDBS ${vdb})
+endforeach()
+add_custom_target(scene_assets ALL DEPENDS ${CORNELL_SMOKE_VDB} ${DRAGON_MESH} ${MANHOLE_VDBS})
 
 # Pictures for docs/compositing.md (run by hand, see that page).
 add_executable(composite_examples tools/composite_examples.cpp)

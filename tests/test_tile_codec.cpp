@@ -21,7 +21,7 @@ TileResult rendered_tile() {
       "lights": [{"type": "point", "position": [0.5, 2, 0.5], "intensity": 4}],
       "shadow_layers": {"casters": ["ball", "fog"], "aovs": ["scattered", "zero_radiance"]}
     })");
-    return render_tile(*scene, {0, 2, 3, 14, 11, 0, 4});
+    return render_tile(*scene, {1, 2, 3, 14, 11, 0, 4});
 }
 
 TEST(TileCodec, RoundTripIsExact) {

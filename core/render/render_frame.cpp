@@ -11,7 +11,7 @@ namespace umbra {
 FrameBuffer render_frame(const Scene& scene, const FrameOptions& options) {
     const Camera& cam = scene.camera;
     const std::vector<TileTask> tasks =
-        make_tile_tasks(options.frame, cam.crop_x0, cam.crop_y0, cam.crop_x1, cam.crop_y1,
+        make_tile_tasks(scene.frame, cam.crop_x0, cam.crop_y0, cam.crop_x1, cam.crop_y1,
                         std::max(1, options.tile_size), scene.settings.spp);
     FrameBuffer fb(cam.width, cam.height, scene.layer_layout.channels(),
                    scene.layer_layout.num_layers());

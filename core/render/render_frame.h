@@ -7,7 +7,6 @@
 namespace umbra {
 
 struct FrameOptions {
-    int frame = 0;
     int threads = 0; // 0: all cores
     int tile_size = 32;
     // Called after each finished tile with (tiles done, tiles total); serialised.

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <bit>
 #include <chrono>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "core/film/filter.h"
 #include "core/integrator/layer_layout.h"
@@ -11,6 +13,10 @@
 namespace umbra {
 
 TileResult render_tile(const Scene& scene, const TileTask& task) {
+    if (task.frame != scene.frame)
+        throw std::invalid_argument("tile task of frame " + std::to_string(task.frame) +
+                                    " given a scene built for frame " +
+                                    std::to_string(scene.frame));
     const auto start = std::chrono::steady_clock::now();
     const LayerLayout& layout = scene.layer_layout;
     TileResult result;
@@ -102,6 +108,53 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
     result.layer_begin.push_back(uint32_t(result.layers.size()));
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
+}
+
+TileResult render_tile_parallel(const Scene& scene, const TileTask& task, int threads,
+                                const std::atomic<bool>* cancel) {
+    const auto start = std::chrono::steady_clock::now();
+    const int rows = task.height();
+    std::vector<TileResult> bands(size_t(std::max(rows, 0)));
+    std::atomic<bool> stopped{false};
+    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(
+            0, rows,
+            [&](int r) {
+                if (cancel && cancel->load(std::memory_order_relaxed)) {
+                    stopped = true;
+                    return;
+                }
+                TileTask band = task;
+                band.y0 = task.y0 + r, band.y1 = band.y0 + 1;
+                bands[size_t(r)] = render_tile(scene, band);
+            },
+            tbb::simple_partitioner());
+    });
+    if (stopped) throw RenderCancelled();
+    if (rows <= 0) return render_tile(scene, task);
+    // Stitch the bands: pixels are row-major, so rows concatenate.
+    TileResult out;
+    out.task = task;
+    out.channels = bands[0].channels;
+    out.num_layers = bands[0].num_layers;
+    out.base_channels = bands[0].base_channels;
+    size_t sums = 0, layers = 0;
+    for (const TileResult& b : bands) sums += b.sums.size(), layers += b.layers.size();
+    out.sums.reserve(sums);
+    out.layers.reserve(layers);
+    out.layer_begin.reserve(size_t(task.width()) * rows + 1);
+    for (const TileResult& b : bands) {
+        const uint32_t offset = uint32_t(out.layers.size());
+        out.sums.insert(out.sums.end(), b.sums.begin(), b.sums.end());
+        for (size_t p = 0; p + 1 < b.layer_begin.size(); ++p)
+            out.layer_begin.push_back(b.layer_begin[p] + offset);
+        out.layers.insert(out.layers.end(), b.layers.begin(), b.layers.end());
+        out.stats.add(b.stats);
+    }
+    out.layer_begin.push_back(uint32_t(out.layers.size()));
+    out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
 }
 
 } // namespace umbra

@@ -13,6 +13,7 @@
 #include "core/materials/material.h"
 #include "core/media/medium.h"
 #include "core/media/tracking.h"
+#include "core/scene/sequence.h"
 
 namespace umbra {
 
@@ -59,6 +60,8 @@ struct SceneObject {
 
 struct Scene {
     std::string path; // the scene file, for messages
+    int frame = 1;     // the frame this scene was built for (seeds the sampler, picks assets)
+    FrameRange frames; // the scene file's `render.frames`
     RenderSettings settings;
     Camera camera;
     std::vector<Material> materials;

@@ -9,6 +9,7 @@
 
 #include "core/media/homogeneous_medium.h"
 #include "core/media/vdb_medium.h"
+#include "core/scene/sequence.h"
 
 namespace umbra {
 namespace {
@@ -18,13 +19,16 @@ using nlohmann::json;
 
 class Loader {
 public:
-    Loader(const std::string& name, const std::string& base_dir, const SceneEdits& edits)
-        : name_(name), base_(base_dir), edits_(edits) {}
+    Loader(const std::string& name, const std::string& base_dir, const SceneEdits& edits,
+           const LoadOptions& options)
+        : name_(name), base_(base_dir), edits_(edits), options_(options) {}
     std::unique_ptr<Scene> load(const json& doc);
 
 private:
     std::string name_, base_;
     const SceneEdits& edits_;
+    const LoadOptions& options_;
+    int frame_ = 1;
     std::unique_ptr<Scene> scene_;
     struct CasterRef {
         std::string name, path;
@@ -36,8 +40,14 @@ private:
     std::map<std::string, std::string> used_names_; // object/light name -> JSON path
 
     std::string resolve(const JsonNode& n) const {
-        const std::string f = n.string();
+        const std::string f = expand_frame_pattern(n.string(), frame_);
         if (f.empty()) n.fail("file name is empty");
+        if (options_.assets) {
+            const auto it = options_.assets->find(fs::path(f).lexically_normal().string());
+            if (it == options_.assets->end())
+                n.fail("asset '" + f + "' is not among the job's assets");
+            return it->second;
+        }
         const fs::path p(f);
         const std::string full =
             p.is_absolute() ? f : (fs::path(base_) / p).lexically_normal().string();
@@ -120,7 +130,7 @@ Transform Loader::read_transform(const JsonNode& n) {
 }
 
 void Loader::read_render(const JsonNode& n) {
-    n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop"});
+    n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop", "frames"});
     RenderSettings& s = scene_->settings;
     Camera& c = scene_->camera;
     if (auto r = n.get("resolution")) {
@@ -540,9 +550,18 @@ void Loader::resolve_casters() {
                          std::to_string(kMaxDenseCasters) + " casters for every layer)");
 }
 
-std::unique_ptr<Scene> Loader::load(const json& doc) {
+std::unique_ptr<Scene> Loader::load(const json& source) {
     scene_ = std::make_unique<Scene>();
     scene_->path = name_;
+    const FrameRange range = read_frame_range(source, name_);
+    frame_ = options_.frame == LoadOptions::kFirstFrame ? range.first : options_.frame;
+    if (range.declared && (frame_ < range.first || frame_ > range.last))
+        throw SceneError(name_ + ": render.frames: frame " + std::to_string(frame_) +
+                         " is outside the scene's range " + std::to_string(range.first) + "-" +
+                         std::to_string(range.last));
+    scene_->frame = frame_;
+    scene_->frames = range;
+    const json doc = resolve_keyframes(source, frame_, name_);
     const JsonNode root(doc, "", name_);
     root.expect_object();
     root.allow({"render", "camera", "materials", "objects", "lights", "shadow_layers", "umbra"});
@@ -591,12 +610,9 @@ std::string describe_parse_error(const std::string& text, const json::parse_erro
 
 } // namespace
 
-std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
-                                              const std::string& base_dir,
-                                              const SceneEdits& edits) {
-    json doc;
+json parse_scene_text(const std::string& text, const std::string& name) {
     try {
-        doc = json::parse(text);
+        return json::parse(text);
     } catch (const json::parse_error& e) {
         throw SceneError(name + ":" + describe_parse_error(text, e));
     } catch (const json::exception& e) {
@@ -606,7 +622,14 @@ std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std
         throw SceneError(
             name + ": not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
     }
-    return Loader(name, base_dir, edits).load(doc);
+}
+
+std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
+                                              const std::string& base_dir,
+                                              const SceneEdits& edits,
+                                              const LoadOptions& options) {
+    const json doc = parse_scene_text(text, name);
+    return Loader(name, base_dir, edits, options).load(doc);
 }
 
 std::vector<std::string> split_names(const std::string& list) {
@@ -623,13 +646,25 @@ std::vector<std::string> split_names(const std::string& list) {
     return out;
 }
 
-std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits) {
+std::string read_text_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw SceneError(path + ": cannot open scene file");
+    if (!in) throw SceneError(path + ": cannot open file");
     std::stringstream ss;
     ss << in.rdbuf();
+    if (in.bad()) throw SceneError(path + ": read error");
+    return ss.str();
+}
+
+std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits,
+                                  const LoadOptions& options) {
+    std::string text;
+    try {
+        text = read_text_file(path);
+    } catch (const SceneError&) {
+        throw SceneError(path + ": cannot open scene file");
+    }
     const std::string base = fs::path(path).parent_path().string();
-    return load_scene_from_string(ss.str(), path, base.empty() ? "." : base, edits);
+    return load_scene_from_string(text, path, base.empty() ? "." : base, edits, options);
 }
 
 } // namespace umbra

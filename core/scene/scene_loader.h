@@ -1,6 +1,9 @@
 #pragma once
 // Scene files (JSON, see docs/scene-format.md) -> validated Scene. Every problem is a SceneError
 // whose message names the file, the JSON path and the problem.
+#include <climits>
+#include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,12 +22,27 @@ struct SceneEdits {
     std::vector<std::string> black;   // objects kept but purely absorbing (SPEC §2.5)
 };
 
-std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits = {});
+// Which frame of a sequence to build, and where its assets are.
+struct LoadOptions {
+    static constexpr int kFirstFrame = INT32_MIN;
+    int frame = kFirstFrame; // kFirstFrame: the first of `render.frames` (1 without a range)
+    // Asset name as written in the scene (frame pattern expanded, lexically normal) -> local
+    // file. Set by the farm, whose assets live in a content-addressed store; null: names
+    // resolve against the scene's folder.
+    const std::map<std::string, std::string>* assets = nullptr;
+};
+
+std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits = {},
+                                  const LoadOptions& options = {});
+// Parses scene text, turning a syntax error into "NAME:LINE:COL: not valid JSON: ...".
+nlohmann::json parse_scene_text(const std::string& text, const std::string& name);
+std::string read_text_file(const std::string& path); // throws SceneError naming the path
 // "a,b,,c" -> {"a", "b", "c"}: the comma-separated names of --casters.
 std::vector<std::string> split_names(const std::string& list);
 // `name` appears in messages; relative asset paths resolve against `base_dir`.
 std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
                                               const std::string& base_dir,
-                                              const SceneEdits& edits = {});
+                                              const SceneEdits& edits = {},
+                                              const LoadOptions& options = {});
 
 } // namespace umbra

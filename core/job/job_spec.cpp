@@ -1,0 +1,99 @@
+#include "core/job/job_spec.h"
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "core/render/bootstrap.h"
+#include "core/scene/sequence.h"
+
+namespace umbra {
+
+bool parse_frame_spec(const std::string& text, int* first, int* last, std::string* error) {
+    int a = 0, b = 0, n = 0;
+    if (std::sscanf(text.c_str(), "%d-%d%n", &a, &b, &n) == 2 && size_t(n) == text.size()) {
+    } else if (std::sscanf(text.c_str(), "%d%n", &a, &n) == 1 && size_t(n) == text.size()) {
+        b = a;
+    } else {
+        *error = "'" + text + "': expected a frame (7) or a range (1-24)";
+        return false;
+    }
+    if (b < a) {
+        *error = "'" + text + "': the last frame is before the first";
+        return false;
+    }
+    if (b - a >= 1000000) {
+        *error = "'" + text + "': more than a million frames";
+        return false;
+    }
+    *first = a, *last = b;
+    return true;
+}
+
+void resolve_job_spec(JobSpec& spec, const FrameRange& range) {
+    if (spec.first_frame == JobSpec::kSceneFrames) spec.first_frame = range.first;
+    if (spec.last_frame == JobSpec::kSceneFrames)
+        spec.last_frame = range.declared ? range.last : spec.first_frame;
+    if (spec.last_frame < spec.first_frame)
+        throw std::invalid_argument("frames: the last frame is before the first");
+    if (range.declared && (spec.first_frame < range.first || spec.last_frame > range.last))
+        throw SceneError("frames " + std::to_string(spec.first_frame) + "-" +
+                         std::to_string(spec.last_frame) + " are outside the scene's range " +
+                         std::to_string(range.first) + "-" + std::to_string(range.last) +
+                         " (render.frames)");
+    if (spec.tile < 1 || spec.tile > 16384) throw std::invalid_argument("tile: must be 1..16384");
+    if (spec.sample_splits < 1 || spec.sample_splits > 4096)
+        throw std::invalid_argument("sample_splits: must be 1..4096");
+    if (spec.spp < 0 || spec.spp > (1 << 20)) throw std::invalid_argument("spp: must be 1..2^20");
+    if (spec.width < 0 || spec.height < 0 || spec.width > 16384 || spec.height > 16384 ||
+        (spec.width == 0) != (spec.height == 0))
+        throw std::invalid_argument("resolution: expected WxH with 1 <= W, H <= 16384");
+    if (spec.output.empty()) throw std::invalid_argument("output: no output path given");
+    if (spec.last_frame > spec.first_frame && !has_frame_pattern(spec.output))
+        throw std::invalid_argument("output: '" + spec.output +
+                                    "' has no #### for the frame number, but the job renders " +
+                                    std::to_string(spec.last_frame - spec.first_frame + 1) +
+                                    " frames");
+}
+
+std::string frame_output_path(const std::string& pattern, int frame) {
+    return expand_frame_pattern(pattern, frame);
+}
+
+std::unique_ptr<Scene> load_job_frame(const std::string& scene_path, const JobSpec& spec, int frame,
+                                      const std::map<std::string, std::string>* assets,
+                                      int threads, bool run_bootstrap) {
+    SceneEdits edits;
+    edits.override_casters = spec.override_casters;
+    edits.casters = spec.casters;
+    edits.remove = spec.remove;
+    edits.black = spec.black;
+    LoadOptions lo;
+    lo.frame = frame;
+    lo.assets = assets;
+    std::unique_ptr<Scene> scene = load_scene(scene_path, edits, lo);
+    if (spec.spp > 0) scene->settings.spp = spec.spp;
+    if (spec.width > 0) scene->camera.set_resolution(spec.width, spec.height);
+    if (spec.seed >= 0) scene->settings.seed = uint64_t(spec.seed);
+    if (run_bootstrap) bootstrap_prune_layers(*scene, threads);
+    return scene;
+}
+
+std::vector<TileTask> job_frame_tasks(const Scene& scene, const JobSpec& spec) {
+    const Camera& c = scene.camera;
+    const std::vector<TileTask> tiles = make_tile_tasks(
+        scene.frame, c.crop_x0, c.crop_y0, c.crop_x1, c.crop_y1, spec.tile, scene.settings.spp);
+    const int spp = scene.settings.spp;
+    const int splits = std::min(spec.sample_splits, spp);
+    std::vector<TileTask> tasks;
+    tasks.reserve(tiles.size() * size_t(splits));
+    for (const TileTask& t : tiles)
+        for (int k = 0; k < splits; ++k) {
+            TileTask s = t;
+            s.sample_begin = int(int64_t(spp) * k / splits);
+            s.sample_end = int(int64_t(spp) * (k + 1) / splits);
+            tasks.push_back(s);
+        }
+    return tasks;
+}
+
+} // namespace umbra

@@ -1,0 +1,78 @@
+#include "core/scene/scene_assets.h"
+
+#include <filesystem>
+#include <functional>
+#include <set>
+
+#include "core/scene/json_node.h"
+#include "core/scene/scene_loader.h"
+#include "core/scene/sequence.h"
+
+namespace umbra {
+
+namespace fs = std::filesystem;
+
+std::string asset_name_problem(const std::string& name) {
+    if (name.empty()) return "the name is empty";
+    if (name.find('\0') != std::string::npos) return "the name contains a NUL byte";
+    if (name.size() > 1024) return "the name is longer than 1024 bytes";
+    const fs::path p(name);
+    if (p.is_absolute() || name[0] == '/' || name[0] == '\\')
+        return "'" + name + "' is an absolute path";
+    const fs::path norm = p.lexically_normal();
+    for (const auto& part : norm)
+        if (part == "..") return "'" + name + "' leaves the scene's folder";
+    if (norm.empty() || norm == ".") return "'" + name + "' names no file";
+    return "";
+}
+
+std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int first, int last,
+                                          bool portable) {
+    const std::string text = read_text_file(scene_path);
+    const nlohmann::json doc = parse_scene_text(text, scene_path);
+    const fs::path base = fs::path(scene_path).parent_path();
+    std::vector<SceneAsset> out;
+    std::set<std::string> seen;
+    std::function<void(const nlohmann::json&, const std::string&)> walk =
+        [&](const nlohmann::json& j, const std::string& path) {
+            if (j.is_object()) {
+                for (auto it = j.begin(); it != j.end(); ++it) {
+                    const std::string p = path.empty() ? it.key() : path + "." + it.key();
+                    if (it.key() == "file" && it.value().is_string()) {
+                        const JsonNode n(it.value(), p, scene_path);
+                        const std::string pattern = it.value().get<std::string>();
+                        const bool per_frame = has_frame_pattern(pattern);
+                        for (int f = per_frame ? first : 0; f <= (per_frame ? last : 0); ++f) {
+                            const std::string name =
+                                fs::path(per_frame ? expand_frame_pattern(pattern, f) : pattern)
+                                    .lexically_normal()
+                                    .string();
+                            if (portable) {
+                                const std::string problem = asset_name_problem(name);
+                                if (!problem.empty())
+                                    n.fail(problem + " (a farm job ships the scene's folder; "
+                                                     "use a shared filesystem for other files)");
+                            }
+                            if (!seen.insert(name).second) continue;
+                            const fs::path full = fs::path(name).is_absolute()
+                                                      ? fs::path(name)
+                                                      : (base / name).lexically_normal();
+                            if (!fs::is_regular_file(full))
+                                n.fail("file not found: " + full.string() +
+                                       (per_frame ? " (frame " + std::to_string(f) + ")" : ""));
+                            out.push_back({name, full.string(), p});
+                        }
+                    } else {
+                        walk(it.value(), p);
+                    }
+                }
+            } else if (j.is_array()) {
+                for (size_t i = 0; i < j.size(); ++i)
+                    walk(j[i], path + "[" + std::to_string(i) + "]");
+            }
+        };
+    walk(doc, "");
+    return out;
+}
+
+} // namespace umbra
