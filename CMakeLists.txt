@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.22)
-project(umbra VERSION 0.1.0 LANGUAGES CXX)
+project(umbra VERSION 0.2.0 LANGUAGES CXX)
+add_compile_definitions(UMBRA_VERSION="${PROJECT_VERSION}")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -33,11 +34,24 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
+# The farm: gRPC's CMake config (needs protobuf-compiler-grpc), CMake's own FindProtobuf (Debian's
+# protobuf has no config file), SQLite for the coordinator's store, OpenSSL for SHA-256.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_program(PROTOC_EXECUTABLE protoc REQUIRED)
+find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib) # coordinator's --http endpoint
 
 enable_testing()
 
 add_subdirectory(core)
 add_subdirectory(scenes)
+add_subdirectory(proto)
+add_subdirectory(coordinator)
+add_subdirectory(worker)
 add_subdirectory(cli)
 add_subdirectory(tests)
 add_subdirectory(bench)

@@ -21,6 +21,8 @@ PACKAGES=(
   # farm
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libsqlite3-dev
+  libssl-dev
+  libcpp-httplib-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
   openimageio-tools        # iinfo: the tests check that layered EXRs open in OpenImageIO

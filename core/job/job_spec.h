@@ -40,7 +40,8 @@ std::string frame_output_path(const std::string& pattern, int frame);
 // worker and the local renderer build a frame through this one function.
 std::unique_ptr<Scene> load_job_frame(const std::string& scene_path, const JobSpec& spec, int frame,
                                       const std::map<std::string, std::string>* assets,
-                                      int threads, bool run_bootstrap = true);
+                                      int threads, bool run_bootstrap = true,
+                                      const std::string& display_name = "");
 
 // A frame's tile tasks in their canonical order (tiles row-major, then sample ranges): results
 // are always merged in this order, which is what makes a frame bit-identical however its tasks

@@ -27,9 +27,12 @@ std::string asset_name_problem(const std::string& name) {
 }
 
 std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int first, int last,
-                                          bool portable) {
+                                          bool portable,
+                                          const std::map<std::string, std::string>* available,
+                                          const std::string& display_name) {
+    const std::string shown = display_name.empty() ? scene_path : display_name;
     const std::string text = read_text_file(scene_path);
-    const nlohmann::json doc = parse_scene_text(text, scene_path);
+    const nlohmann::json doc = parse_scene_text(text, shown);
     const fs::path base = fs::path(scene_path).parent_path();
     std::vector<SceneAsset> out;
     std::set<std::string> seen;
@@ -39,7 +42,7 @@ std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int fir
                 for (auto it = j.begin(); it != j.end(); ++it) {
                     const std::string p = path.empty() ? it.key() : path + "." + it.key();
                     if (it.key() == "file" && it.value().is_string()) {
-                        const JsonNode n(it.value(), p, scene_path);
+                        const JsonNode n(it.value(), p, shown);
                         const std::string pattern = it.value().get<std::string>();
                         const bool per_frame = has_frame_pattern(pattern);
                         for (int f = per_frame ? first : 0; f <= (per_frame ? last : 0); ++f) {
@@ -54,6 +57,14 @@ std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int fir
                                                      "use a shared filesystem for other files)");
                             }
                             if (!seen.insert(name).second) continue;
+                            if (available) {
+                                const auto found = available->find(name);
+                                if (found == available->end())
+                                    n.fail("asset '" + name + "' was not submitted with the job" +
+                                           (per_frame ? " (frame " + std::to_string(f) + ")" : ""));
+                                out.push_back({name, found->second, p});
+                                continue;
+                            }
                             const fs::path full = fs::path(name).is_absolute()
                                                       ? fs::path(name)
                                                       : (base / name).lexically_normal();

@@ -657,14 +657,15 @@ std::string read_text_file(const std::string& path) {
 
 std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits,
                                   const LoadOptions& options) {
+    const std::string name = options.display_name.empty() ? path : options.display_name;
     std::string text;
     try {
         text = read_text_file(path);
     } catch (const SceneError&) {
-        throw SceneError(path + ": cannot open scene file");
+        throw SceneError(name + ": cannot open scene file");
     }
     const std::string base = fs::path(path).parent_path().string();
-    return load_scene_from_string(text, path, base.empty() ? "." : base, edits, options);
+    return load_scene_from_string(text, name, base.empty() ? "." : base, edits, options);
 }
 
 } // namespace umbra

@@ -30,6 +30,7 @@ struct LoadOptions {
     // file. Set by the farm, whose assets live in a content-addressed store; null: names
     // resolve against the scene's folder.
     const std::map<std::string, std::string>* assets = nullptr;
+    std::string display_name; // names the scene in messages instead of its path (farm blobs)
 };
 
 std::unique_ptr<Scene> load_scene(const std::string& path, const SceneEdits& edits = {},

@@ -57,6 +57,10 @@ bool is_keyframed(const json& j) { return j.is_object() && j.size() == 1 && j.co
 
 json resolve_at(const json& j, int frame, const std::string& file, const std::string& path) {
     if (is_keyframed(j)) {
+        // Tasks are cut from the first frame's resolution, crop and samples; animating them
+        // would make frames disagree with their tasks.
+        if (path == "render" || path.rfind("render.", 0) == 0)
+            fail(file, path, "render settings cannot be keyframed");
         const json& keys = j.at("keyframes");
         const std::string kpath = path.empty() ? "keyframes" : path + ".keyframes";
         if (!keys.is_array() || keys.empty())

@@ -1,0 +1,341 @@
+#include "cli/farm_commands.h"
+
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <grpcpp/grpcpp.h>
+#include <memory>
+
+#include "cli/progress.h"
+#include "core/scene/scene_assets.h"
+#include "proto/wire/channel.h"
+#include "proto/wire/sha256.h"
+#include "proto/wire/spec_convert.h"
+#include "proto/wire/verified_file.h"
+#include "umbra/v1/assets.grpc.pb.h"
+#include "umbra/v1/jobs.grpc.pb.h"
+
+namespace umbra::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct FarmArgs {
+    std::string coordinator = "127.0.0.1:7878";
+    std::string scene, output, frames, resolution, casters, job, dir;
+    bool casters_given = false, wait = false, quiet = false, shared = false;
+    int spp = 0, tile = 64, priority = 0, sample_splits = 1;
+    long long seed = -1;
+};
+
+int fail(const std::string& msg) {
+    std::fprintf(stderr, "umbra: error: %s\n", msg.c_str());
+    return 2;
+}
+
+int rpc_fail(const char* what, const grpc::Status& s, const std::string& target) {
+    if (s.error_code() == grpc::StatusCode::UNAVAILABLE)
+        std::fprintf(stderr, "umbra: error: %s: coordinator %s is unreachable (%s)\n", what,
+                     target.c_str(), s.error_message().c_str());
+    else
+        std::fprintf(stderr, "umbra: error: %s: %s\n", what, s.error_message().c_str());
+    return 1;
+}
+
+const char* state_name(v1::JobState s) {
+    switch (s) {
+    case v1::JOB_QUEUED: return "queued";
+    case v1::JOB_RUNNING: return "running";
+    case v1::JOB_DONE: return "done";
+    case v1::JOB_FAILED: return "failed";
+    case v1::JOB_CANCELLED: return "cancelled";
+    default: return "unknown";
+    }
+}
+
+bool parse_resolution(const std::string& s, int* w, int* h) {
+    int a = 0, b = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
+        return false;
+    if (a < 1 || b < 1 || a > 16384 || b > 16384) return false;
+    *w = a, *h = b;
+    return true;
+}
+
+// Follows a job to its end with a progress bar; returns the final status.
+int watch_job(const std::string& target, const std::string& job_id, bool quiet) {
+    auto stub = v1::JobService::NewStub(wire::make_channel(target));
+    grpc::ClientContext ctx;
+    v1::WatchJobRequest req;
+    req.set_job_id(job_id);
+    auto reader = stub->WatchJob(&ctx, req);
+    Progress progress(job_id, quiet, "tasks");
+    v1::JobStatus st;
+    bool any = false;
+    while (reader->Read(&st)) {
+        any = true;
+        progress.update(size_t(st.tasks_done()), size_t(st.tasks_total()));
+    }
+    progress.finish();
+    const grpc::Status s = reader->Finish();
+    if (!s.ok()) return rpc_fail("watch", s, target);
+    if (!any) return fail("watch: no status received");
+    std::fprintf(stderr, "umbra: job %s %s: %d/%d frames written%s%s\n", job_id.c_str(),
+                 state_name(st.state()), st.frames_done(), st.frames_total(),
+                 st.error().empty() ? "" : ": ", st.error().c_str());
+    return st.state() == v1::JOB_DONE ? 0 : 1;
+}
+
+int run_submit(const FarmArgs& a) {
+    JobSpec spec;
+    spec.spp = a.spp;
+    spec.tile = a.tile;
+    spec.seed = a.seed;
+    spec.priority = a.priority;
+    spec.sample_splits = a.sample_splits;
+    spec.output = a.output;
+    if (a.casters_given) spec.override_casters = true, spec.casters = split_names(a.casters);
+    if (!a.resolution.empty() && !parse_resolution(a.resolution, &spec.width, &spec.height))
+        return fail("--resolution '" + a.resolution + "': expected WxH, e.g. 256x256");
+    if (!a.frames.empty()) {
+        std::string err;
+        if (!parse_frame_spec(a.frames, &spec.first_frame, &spec.last_frame, &err))
+            return fail("--frames " + err);
+    }
+    // Validate here first, so a bad scene is refused before a byte is uploaded (the coordinator
+    // validates again: it trusts no client).
+    std::vector<SceneAsset> files;
+    try {
+        LoadOptions lo;
+        lo.frame = spec.first_frame;
+        const std::unique_ptr<Scene> scene = load_scene(a.scene, {}, lo);
+        JobSpec resolved = spec;
+        resolve_job_spec(resolved, scene->frames);
+        files = list_scene_assets(a.scene, resolved.first_frame, resolved.last_frame, !a.shared);
+    } catch (const std::exception& e) {
+        return fail(e.what());
+    }
+    const std::string scene_name = fs::path(a.scene).filename().string();
+    v1::SubmitJobRequest req;
+    *req.mutable_spec() = wire::to_proto(spec);
+    req.set_scene(scene_name);
+    auto channel = wire::make_channel(a.coordinator);
+    if (a.shared) {
+        req.set_shared_root(fs::absolute(a.scene).parent_path().lexically_normal().string());
+    } else {
+        files.push_back({scene_name, a.scene, "(the scene)"});
+        auto assets = v1::AssetService::NewStub(channel);
+        v1::HasBlobsRequest has;
+        for (const SceneAsset& f : files) {
+            uint64_t size = 0;
+            v1::Asset* asset = req.add_assets();
+            try {
+                asset->set_sha256(wire::sha256_file(f.path, &size));
+            } catch (const std::exception& e) {
+                return fail(e.what());
+            }
+            asset->set_name(f.name);
+            asset->set_size(size);
+            has.add_sha256(asset->sha256());
+        }
+        v1::HasBlobsResponse missing;
+        {
+            grpc::ClientContext ctx;
+            wire::set_deadline(ctx, 30);
+            const grpc::Status s = assets->HasBlobs(&ctx, has, &missing);
+            if (!s.ok()) return rpc_fail("submit", s, a.coordinator);
+        }
+        // Only what the coordinator lacks travels; the rest is deduplicated by content.
+        const std::set<std::string> need(missing.missing().begin(), missing.missing().end());
+        std::set<std::string> sent;
+        uint64_t sent_bytes = 0;
+        for (int i = 0; i < req.assets_size(); ++i) {
+            const v1::Asset& asset = req.assets(i);
+            if (!need.count(asset.sha256()) || !sent.insert(asset.sha256()).second) continue;
+            grpc::ClientContext ctx;
+            v1::UploadBlobResponse resp;
+            auto writer = assets->UploadBlob(&ctx, &resp);
+            v1::UploadBlobChunk msg;
+            msg.mutable_header()->set_sha256(asset.sha256());
+            msg.mutable_header()->set_size(asset.size());
+            bool ok = writer->Write(msg);
+            std::ifstream in(files[size_t(i)].path, std::ios::binary);
+            std::vector<char> buf(wire::kChunkBytes);
+            while (ok && in) {
+                in.read(buf.data(), std::streamsize(buf.size()));
+                if (in.gcount() <= 0) break;
+                v1::UploadBlobChunk data;
+                data.set_data(buf.data(), size_t(in.gcount()));
+                ok = writer->Write(data);
+            }
+            writer->WritesDone();
+            const grpc::Status s = writer->Finish();
+            if (!s.ok()) return rpc_fail(("uploading " + asset.name()).c_str(), s, a.coordinator);
+            sent_bytes += asset.size();
+        }
+        if (!a.quiet)
+            std::fprintf(stderr, "umbra: %d assets, %zu uploaded (%.1f MB), %zu already there\n",
+                         req.assets_size(), sent.size(), double(sent_bytes) / 1e6,
+                         size_t(req.assets_size()) - sent.size());
+    }
+    auto jobs = v1::JobService::NewStub(channel);
+    v1::SubmitJobResponse resp;
+    grpc::ClientContext ctx;
+    wire::set_deadline(ctx, 120);
+    const grpc::Status s = jobs->SubmitJob(&ctx, req, &resp);
+    if (!s.ok()) return rpc_fail("submit", s, a.coordinator);
+    // The job id is the first line of standard output: scripts read it.
+    std::printf("%s\n", resp.job_id().c_str());
+    std::fflush(stdout);
+    if (!a.wait) return 0;
+    return watch_job(a.coordinator, resp.job_id(), a.quiet);
+}
+
+void print_job(const v1::JobStatus& j, bool frames) {
+    std::printf("%-18s %-9s frames %d/%d  tasks %d/%d (%d running)  %s%s%s\n", j.job_id().c_str(),
+                state_name(j.state()), j.frames_done(), j.frames_total(), j.tasks_done(),
+                j.tasks_total(), j.tasks_running(), j.scene().c_str(),
+                j.error().empty() ? "" : "  error: ", j.error().c_str());
+    if (frames)
+        for (const v1::FrameStatus& f : j.frames())
+            std::printf("  frame %-6d %3d/%-3d tasks  %s%s\n", f.frame(), f.tasks_done(),
+                        f.tasks_total(), f.output().c_str(), f.written() ? "" : " (pending)");
+}
+
+int run_status(const FarmArgs& a) {
+    auto stub = v1::JobService::NewStub(wire::make_channel(a.coordinator));
+    grpc::ClientContext ctx;
+    wire::set_deadline(ctx, 30);
+    if (!a.job.empty()) {
+        v1::GetJobRequest req;
+        req.set_job_id(a.job);
+        v1::JobStatus st;
+        const grpc::Status s = stub->GetJob(&ctx, req, &st);
+        if (!s.ok()) return rpc_fail("status", s, a.coordinator);
+        print_job(st, true);
+        return 0;
+    }
+    v1::ListJobsRequest req;
+    req.set_limit(50);
+    v1::ListJobsResponse resp;
+    const grpc::Status s = stub->ListJobs(&ctx, req, &resp);
+    if (!s.ok()) return rpc_fail("status", s, a.coordinator);
+    for (const auto& j : resp.jobs()) print_job(j, false);
+    return 0;
+}
+
+int run_cancel(const FarmArgs& a) {
+    auto stub = v1::JobService::NewStub(wire::make_channel(a.coordinator));
+    grpc::ClientContext ctx;
+    wire::set_deadline(ctx, 30);
+    v1::CancelJobRequest req;
+    req.set_job_id(a.job);
+    v1::CancelJobResponse resp;
+    const grpc::Status s = stub->CancelJob(&ctx, req, &resp);
+    if (!s.ok()) return rpc_fail("cancel", s, a.coordinator);
+    std::printf("%s %s\n", a.job.c_str(), state_name(resp.state()));
+    return 0;
+}
+
+int run_fetch(const FarmArgs& a) {
+    auto stub = v1::JobService::NewStub(wire::make_channel(a.coordinator));
+    v1::JobStatus st;
+    {
+        grpc::ClientContext ctx;
+        wire::set_deadline(ctx, 30);
+        v1::GetJobRequest req;
+        req.set_job_id(a.job);
+        const grpc::Status s = stub->GetJob(&ctx, req, &st);
+        if (!s.ok()) return rpc_fail("fetch", s, a.coordinator);
+    }
+    std::error_code ec;
+    fs::create_directories(a.dir, ec);
+    int fetched = 0, pending = 0;
+    for (const v1::FrameStatus& f : st.frames()) {
+        if (!f.written()) {
+            ++pending;
+            continue;
+        }
+        // The file keeps its name under DIR; the coordinator's folders are its own business.
+        const fs::path out = fs::path(a.dir) / fs::path(f.output()).filename();
+        grpc::ClientContext ctx;
+        v1::FetchOutputRequest req;
+        req.set_job_id(a.job);
+        req.set_frame(f.frame());
+        auto reader = stub->FetchOutput(&ctx, req);
+        wire::VerifiedFileWriter w(out.string());
+        v1::Chunk chunk;
+        while (reader->Read(&chunk)) w.write(chunk.data().data(), chunk.data().size());
+        const grpc::Status s = reader->Finish();
+        if (!s.ok()) return rpc_fail("fetch", s, a.coordinator);
+        if (!w.commit()) return fail(w.error());
+        if (!a.quiet) std::fprintf(stderr, "umbra: fetched %s\n", out.c_str());
+        ++fetched;
+    }
+    if (!a.quiet)
+        std::fprintf(stderr, "umbra: %d frames fetched into %s%s\n", fetched, a.dir.c_str(),
+                     pending ? (", " + std::to_string(pending) + " not finished yet").c_str() : "");
+    return 0;
+}
+
+void add_coordinator_option(CLI::App* cmd, FarmArgs& a) {
+    cmd->add_option("--coordinator", a.coordinator, "Coordinator address HOST:PORT")
+        ->envname("UMBRA_COORDINATOR");
+}
+
+} // namespace
+
+void add_farm_commands(CLI::App& app) {
+    auto a = std::make_shared<FarmArgs>();
+    CLI::App* submit = app.add_subcommand("submit", "Submit a scene to the farm as a job");
+    submit->add_option("scene", a->scene, "Scene file (JSON)")->required();
+    add_coordinator_option(submit, *a);
+    submit->add_option("-o,--output", a->output,
+                       "Output EXR pattern relative to the coordinator's output root; #### is the "
+                       "frame number")
+        ->required();
+    submit->add_option("--frames", a->frames, "F or A-B (default: the scene's render.frames)");
+    submit->add_option("--resolution", a->resolution, "WxH (overrides the scene)");
+    submit->add_option("--spp", a->spp, "Samples per pixel")->check(CLI::Range(1, 1 << 20));
+    submit->add_option("--tile", a->tile, "Tile size in pixels")->check(CLI::Range(1, 16384));
+    submit->add_option("--sample-splits", a->sample_splits,
+                       "Tasks per tile, by sample range (merged by weighted sum)")
+        ->check(CLI::Range(1, 4096));
+    submit->add_option("--seed", a->seed, "Sampler seed")->check(CLI::NonNegativeNumber);
+    submit->add_option("--casters", a->casters, "Comma-separated shadow casters (\"\" = none)")
+        ->each([a](const std::string&) { a->casters_given = true; });
+    submit->add_option("--priority", a->priority, "Higher runs first");
+    submit->add_flag("--shared", a->shared,
+                     "Workers read the scene's folder in place (shared filesystem); no upload");
+    submit->add_flag("--wait", a->wait, "Follow the job with a progress bar; non-zero exit unless "
+                                        "it finishes");
+    submit->add_flag("-q,--quiet", a->quiet, "No progress or summary");
+    submit->final_callback([a] { throw CLI::RuntimeError(run_submit(*a)); });
+
+    CLI::App* status = app.add_subcommand("status", "Show jobs, or one job's frames");
+    status->add_option("job", a->job, "Job id");
+    add_coordinator_option(status, *a);
+    status->final_callback([a] { throw CLI::RuntimeError(run_status(*a)); });
+
+    CLI::App* watch = app.add_subcommand("watch", "Follow a job until it ends");
+    watch->add_option("job", a->job, "Job id")->required();
+    add_coordinator_option(watch, *a);
+    watch->add_flag("-q,--quiet", a->quiet, "No progress bar");
+    watch->final_callback([a] { throw CLI::RuntimeError(watch_job(a->coordinator, a->job, a->quiet)); });
+
+    CLI::App* cancel = app.add_subcommand("cancel", "Cancel a job (running workers stop)");
+    cancel->add_option("job", a->job, "Job id")->required();
+    add_coordinator_option(cancel, *a);
+    cancel->final_callback([a] { throw CLI::RuntimeError(run_cancel(*a)); });
+
+    CLI::App* fetch = app.add_subcommand("fetch", "Download a job's finished frames into DIR");
+    fetch->add_option("job", a->job, "Job id")->required();
+    fetch->add_option("dir", a->dir, "Destination folder")->required();
+    add_coordinator_option(fetch, *a);
+    fetch->add_flag("-q,--quiet", a->quiet, "No summary");
+    fetch->final_callback([a] { throw CLI::RuntimeError(run_fetch(*a)); });
+}
+
+} // namespace umbra::cli

@@ -1,0 +1,116 @@
+#include "coordinator/coordinator.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/impl/service_type.h>
+#include <httplib.h>
+#include <sstream>
+
+#include "proto/wire/channel.h"
+
+namespace umbra::coord {
+
+namespace fs = std::filesystem;
+
+RpcTimer::RpcTimer(Coordinator& c) : c_(c), start_(std::chrono::steady_clock::now()) {}
+RpcTimer::~RpcTimer() {
+    c_.rpc_micros += uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(
+                                  std::chrono::steady_clock::now() - start_)
+                                  .count());
+    c_.rpc_count++;
+}
+
+struct Coordinator::Http {
+    httplib::Server server;
+    std::thread thread;
+};
+
+Coordinator::Coordinator(CoordinatorOptions options) : opts_(std::move(options)) {
+    fs::create_directories(opts_.data_dir);
+    fs::create_directories(opts_.data_dir + "/blobs");
+    fs::create_directories(spool_dir());
+    fs::create_directories(opts_.output_root);
+    store_ = std::make_unique<JobStore>(opts_.data_dir + "/store.db");
+    merger_ = std::make_unique<FrameMerger>(*this);
+    // After a restart: frames whose tiles all landed but whose EXR was not written yet.
+    for (const FrameRef& f : store_->frames_to_merge()) merger_->enqueue(f.job_id, f.frame);
+}
+
+Coordinator::~Coordinator() { shutdown(); }
+
+std::string Coordinator::blob_path(const std::string& sha256) const {
+    return opts_.data_dir + "/blobs/" + sha256.substr(0, 2) + "/" + sha256;
+}
+
+int Coordinator::start() {
+    services_.push_back(make_job_service(*this));
+    services_.push_back(make_worker_service(*this));
+    services_.push_back(make_asset_service(*this));
+    grpc::ServerBuilder builder;
+    wire::configure_server(builder);
+    int port = 0;
+    builder.AddListeningPort(opts_.listen, grpc::InsecureServerCredentials(), &port);
+    for (auto& s : services_) builder.RegisterService(s.get());
+    server_ = builder.BuildAndStart();
+    if (!server_ || port == 0) throw std::runtime_error("cannot listen on " + opts_.listen);
+    sweeper_ = std::thread([this] {
+        while (!stopping_) {
+            const int n = store_->requeue_expired();
+            if (n)
+                std::fprintf(stderr, "umbra-coordinator: %d expired lease%s re-queued\n", n,
+                             n == 1 ? "" : "s");
+            for (int i = 0; i < 10 && !stopping_; ++i)
+                std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+    });
+    if (!opts_.http.empty()) {
+        http_ = std::make_unique<Http>();
+        http_->server.Get("/healthz", [](const httplib::Request&, httplib::Response& r) {
+            r.set_content("ok\n", "text/plain");
+        });
+        http_->server.Get("/metrics", [this](const httplib::Request&, httplib::Response& r) {
+            std::ostringstream m;
+            m << "# TYPE umbra_rpc_seconds_total counter\numbra_rpc_seconds_total "
+              << double(rpc_micros) * 1e-6 << "\n# TYPE umbra_rpc_total counter\numbra_rpc_total "
+              << rpc_count << "\n# TYPE umbra_frames_merged_total counter\n"
+              << "umbra_frames_merged_total " << merger_->frames_merged
+              << "\n# TYPE umbra_merge_seconds_total counter\numbra_merge_seconds_total "
+              << double(merger_->merge_micros) * 1e-6
+              << "\n# TYPE umbra_merge_bytes_total counter\numbra_merge_bytes_total "
+              << merger_->bytes_merged << "\n";
+            r.set_content(m.str(), "text/plain; version=0.0.4");
+        });
+        const auto colon = opts_.http.rfind(':');
+        if (colon == std::string::npos) throw std::runtime_error("--http: expected HOST:PORT");
+        const std::string host = opts_.http.substr(0, colon);
+        const int hport = std::stoi(opts_.http.substr(colon + 1));
+        if (!http_->server.bind_to_port(host.c_str(), hport))
+            throw std::runtime_error("cannot listen on " + opts_.http + " (--http)");
+        http_->thread = std::thread([this] { http_->server.listen_after_bind(); });
+    }
+    if (!opts_.port_file.empty()) {
+        const std::string tmp = opts_.port_file + ".tmp";
+        std::ofstream(tmp) << port << "\n";
+        fs::rename(tmp, opts_.port_file);
+    }
+    return port;
+}
+
+void Coordinator::wait() {
+    if (server_) server_->Wait();
+}
+
+void Coordinator::shutdown() {
+    if (stopping_.exchange(true)) return;
+    if (server_) server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+    if (sweeper_.joinable()) sweeper_.join();
+    if (http_) {
+        http_->server.stop();
+        if (http_->thread.joinable()) http_->thread.join();
+    }
+    merger_.reset(); // finishes the frame in hand
+}
+
+} // namespace umbra::coord

@@ -1,0 +1,74 @@
+#pragma once
+// umbra-coordinator's parts wired together: the store, the blob folder, the spool, the merger,
+// the lease sweeper and the gRPC services. main.cpp only parses flags and runs it.
+#include <atomic>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "coordinator/frame_merger.h"
+#include "coordinator/job_store.h"
+
+namespace grpc {
+class Server;
+class Service;
+} // namespace grpc
+
+namespace umbra::coord {
+
+struct CoordinatorOptions {
+    std::string listen = "127.0.0.1:7878";
+    std::string http; // HOST:PORT for /healthz and /metrics; empty: off
+    std::string data_dir = "umbra-data";
+    std::string output_root = ".";
+    double lease_seconds = 30;
+    int max_attempts = 3;
+    std::string port_file; // written with the bound gRPC port once listening (for --listen :0)
+};
+
+class Coordinator {
+public:
+    explicit Coordinator(CoordinatorOptions options);
+    ~Coordinator();
+
+    // Binds and serves; returns the bound port. Throws std::runtime_error if it cannot listen.
+    int start();
+    void wait();
+    void shutdown();
+
+    const CoordinatorOptions& options() const { return opts_; }
+    JobStore& store() { return *store_; }
+    std::string blob_path(const std::string& sha256) const;
+    std::string spool_dir() const { return opts_.data_dir + "/spool"; }
+    void frame_ready(const std::string& job_id, int frame) { merger_->enqueue(job_id, frame); }
+    // Time spent in RPC handlers and merging, for the farm-overhead benchmark (/metrics).
+    std::atomic<uint64_t> rpc_micros{0}, rpc_count{0};
+
+private:
+    CoordinatorOptions opts_;
+    std::unique_ptr<JobStore> store_;
+    std::unique_ptr<FrameMerger> merger_;
+    std::vector<std::unique_ptr<grpc::Service>> services_;
+    std::unique_ptr<grpc::Server> server_;
+    std::thread sweeper_;
+    std::atomic<bool> stopping_{false};
+    struct Http;
+    std::unique_ptr<Http> http_;
+};
+
+std::unique_ptr<grpc::Service> make_job_service(Coordinator& c);
+std::unique_ptr<grpc::Service> make_worker_service(Coordinator& c);
+std::unique_ptr<grpc::Service> make_asset_service(Coordinator& c);
+
+// Times an RPC handler into Coordinator::rpc_micros.
+class RpcTimer {
+public:
+    explicit RpcTimer(Coordinator& c);
+    ~RpcTimer();
+
+private:
+    Coordinator& c_;
+    std::chrono::steady_clock::time_point start_;
+};
+
+} // namespace umbra::coord

@@ -1,0 +1,102 @@
+#include "coordinator/frame_merger.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "coordinator/coordinator.h"
+#include "coordinator/job_paths.h"
+#include "core/film/tile_codec.h"
+#include "core/job/frame_assembly.h"
+#include "proto/wire/spec_convert.h"
+
+namespace umbra::coord {
+
+FrameMerger::FrameMerger(Coordinator& c) : c_(c), thread_([this] { run(); }) {}
+
+FrameMerger::~FrameMerger() {
+    {
+        std::lock_guard<std::mutex> l(mu_);
+        stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+}
+
+void FrameMerger::enqueue(const std::string& job_id, int frame) {
+    {
+        std::lock_guard<std::mutex> l(mu_);
+        for (const FrameRef& f : queue_)
+            if (f.job_id == job_id && f.frame == frame) return;
+        queue_.push_back({job_id, frame});
+    }
+    cv_.notify_all();
+}
+
+void FrameMerger::run() {
+    for (;;) {
+        FrameRef f;
+        {
+            std::unique_lock<std::mutex> l(mu_);
+            cv_.wait(l, [&] { return stop_ || !queue_.empty(); });
+            if (stop_) return;
+            f = queue_.front();
+        }
+        try {
+            merge(f.job_id, f.frame);
+        } catch (const std::exception& e) {
+            // A frame that cannot be written fails its job with the reason; the spool stays, so
+            // nothing finished is lost (a restart retries the merge).
+            std::fprintf(stderr, "umbra-coordinator: merging %s frame %d failed: %s\n",
+                         f.job_id.c_str(), f.frame, e.what());
+            c_.store().fail_job(f.job_id, "writing frame " + std::to_string(f.frame) +
+                                              " failed: " + e.what());
+        }
+        std::lock_guard<std::mutex> l(mu_);
+        queue_.pop_front();
+    }
+}
+
+void FrameMerger::merge(const std::string& job_id, int frame) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::optional<Lease> job = c_.store().job_info(job_id);
+    if (!job) return;
+    const JobAssets assets = job_assets(c_, *job);
+    std::unique_ptr<Scene> scene =
+        load_job_frame(assets.scene_path, wire::from_proto(job->spec), frame,
+                       assets.shared ? nullptr : &assets.map, 1, false, job->scene);
+    // The workers' bootstrap pass decided which layers exist; the tiles carry only those.
+    scene->shadow_layers.disabled_layers = c_.store().frame_disabled_layers(job_id, frame);
+    scene->update_layer_layout();
+    FrameBuffer fb = make_frame_buffer(*scene);
+    const std::vector<std::string> spool = c_.store().frame_spool(job_id, frame);
+    uint64_t bytes = 0;
+    double render_seconds = 0;
+    for (const std::string& path : spool) {
+        std::ifstream in(path, std::ios::binary);
+        std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)), {});
+        if (!in.good() && !in.eof()) throw std::runtime_error(path + ": cannot read spooled tile");
+        TileResult tile;
+        std::string err;
+        if (!decode_tile(data.data(), data.size(), &tile, &err))
+            throw std::runtime_error(path + ": " + err);
+        fb.merge(tile);
+        render_seconds += tile.stats.seconds;
+        bytes += data.size();
+    }
+    const std::string rel = c_.store().frame_output(job_id, frame);
+    const std::filesystem::path out = std::filesystem::path(c_.options().output_root) / rel;
+    std::filesystem::create_directories(out.parent_path());
+    write_assembled_frame(out.string(), *scene, fb, render_seconds,
+                          {{"umbra/scene", job->scene}, {"umbra/job", job_id}});
+    c_.store().frame_written(job_id, frame);
+    for (const std::string& path : spool) std::remove(path.c_str());
+    frames_merged++;
+    bytes_merged += bytes;
+    merge_micros += uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(
+                                 std::chrono::steady_clock::now() - start)
+                                 .count());
+}
+
+} // namespace umbra::coord

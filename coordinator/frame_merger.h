@@ -1,0 +1,36 @@
+#pragma once
+// Merges a frame whose last tile has landed: reads its spooled tiles in canonical task order,
+// adds them into a frame buffer and writes the multi-part EXR (temporary name, then rename)
+// under the output root. One background thread; frames queue up behind it.
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "coordinator/job_store.h"
+
+namespace umbra::coord {
+
+class Coordinator;
+
+class FrameMerger {
+public:
+    explicit FrameMerger(Coordinator& c);
+    ~FrameMerger();
+    void enqueue(const std::string& job_id, int frame);
+    std::atomic<uint64_t> frames_merged{0}, merge_micros{0}, bytes_merged{0};
+
+private:
+    void run();
+    void merge(const std::string& job_id, int frame);
+    Coordinator& c_;
+    std::mutex mu_;
+    std::condition_variable cv_;
+    std::deque<FrameRef> queue_;
+    bool stop_ = false;
+    std::thread thread_;
+};
+
+} // namespace umbra::coord

@@ -1,0 +1,179 @@
+// JobService: submission (with full validation before anything is queued), status, the progress
+// stream, cancellation and output download.
+#include <filesystem>
+#include <fstream>
+#include <grpcpp/grpcpp.h>
+
+#include "coordinator/coordinator.h"
+#include "coordinator/job_paths.h"
+#include "core/scene/scene_assets.h"
+#include "proto/wire/channel.h"
+#include "proto/wire/sha256.h"
+#include "proto/wire/spec_convert.h"
+#include "umbra/v1/jobs.grpc.pb.h"
+
+namespace umbra::coord {
+namespace {
+
+namespace fs = std::filesystem;
+using grpc::ServerContext;
+using grpc::Status;
+using grpc::StatusCode;
+
+bool terminal(v1::JobState s) {
+    return s == v1::JOB_DONE || s == v1::JOB_FAILED || s == v1::JOB_CANCELLED;
+}
+
+class JobServiceImpl final : public v1::JobService::Service {
+public:
+    explicit JobServiceImpl(Coordinator& c) : c_(c) {}
+
+    Status SubmitJob(ServerContext*, const v1::SubmitJobRequest* req,
+                     v1::SubmitJobResponse* resp) override {
+        RpcTimer timer(c_);
+        try {
+            return submit(*req, resp);
+        } catch (const std::exception& e) {
+            return Status(StatusCode::INVALID_ARGUMENT, e.what());
+        }
+    }
+
+    Status GetJob(ServerContext*, const v1::GetJobRequest* req, v1::JobStatus* resp) override {
+        RpcTimer timer(c_);
+        auto s = c_.store().job_status(req->job_id(), true);
+        if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+        *resp = *s;
+        return Status::OK;
+    }
+
+    Status ListJobs(ServerContext*, const v1::ListJobsRequest* req,
+                    v1::ListJobsResponse* resp) override {
+        RpcTimer timer(c_);
+        for (auto& j : c_.store().list_jobs(req->limit())) *resp->add_jobs() = j;
+        return Status::OK;
+    }
+
+    Status WatchJob(ServerContext* ctx, const v1::WatchJobRequest* req,
+                    grpc::ServerWriter<v1::JobStatus>* writer) override {
+        uint64_t seen = c_.store().changes();
+        std::string last;
+        for (;;) {
+            auto s = c_.store().job_status(req->job_id(), false);
+            if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+            const std::string now = s->SerializeAsString();
+            if (now != last) {
+                if (!writer->Write(*s)) return Status::OK; // the client went away
+                last = now;
+            }
+            if (terminal(s->state())) return Status::OK;
+            if (ctx->IsCancelled()) return Status::CANCELLED;
+            seen = c_.store().wait_for_change(seen, 1000);
+        }
+    }
+
+    Status CancelJob(ServerContext*, const v1::CancelJobRequest* req,
+                     v1::CancelJobResponse* resp) override {
+        RpcTimer timer(c_);
+        auto s = c_.store().cancel_job(req->job_id());
+        if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+        resp->set_state(*s);
+        return Status::OK;
+    }
+
+    Status FetchOutput(ServerContext*, const v1::FetchOutputRequest* req,
+                       grpc::ServerWriter<v1::Chunk>* writer) override {
+        auto s = c_.store().job_status(req->job_id(), true);
+        if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+        for (const v1::FrameStatus& f : s->frames()) {
+            if (f.frame() != req->frame()) continue;
+            if (!f.written())
+                return Status(StatusCode::FAILED_PRECONDITION,
+                              "frame " + std::to_string(f.frame()) + " is not finished");
+            const fs::path path = fs::path(c_.options().output_root) / f.output();
+            std::ifstream in(path, std::ios::binary);
+            if (!in) return Status(StatusCode::NOT_FOUND, path.string() + ": cannot read");
+            std::vector<char> buf(wire::kChunkBytes);
+            v1::Chunk chunk;
+            while (in) {
+                in.read(buf.data(), std::streamsize(buf.size()));
+                if (in.gcount() <= 0) break;
+                chunk.set_data(buf.data(), size_t(in.gcount()));
+                if (!writer->Write(chunk)) return Status::CANCELLED;
+            }
+            return Status::OK;
+        }
+        return Status(StatusCode::NOT_FOUND, "job '" + req->job_id() + "' has no frame " +
+                                                 std::to_string(req->frame()));
+    }
+
+private:
+    Status submit(const v1::SubmitJobRequest& req, v1::SubmitJobResponse* resp) {
+        const auto bad = [](const std::string& m) { return Status(StatusCode::INVALID_ARGUMENT, m); };
+        JobSpec spec = wire::from_proto(req.spec());
+        // Output paths live under the output root, whatever the client wrote.
+        if (const std::string p = asset_name_problem(spec.output); !p.empty())
+            return bad("output: " + p + " (it is relative to the coordinator's --output-root)");
+        Lease job;
+        job.scene = req.scene();
+        job.shared_root = req.shared_root();
+        job.spec = req.spec();
+        if (job.shared_root.empty()) {
+            bool has_scene = false;
+            std::set<std::string> names;
+            for (const v1::Asset& a : req.assets()) {
+                if (const std::string p = asset_name_problem(a.name()); !p.empty())
+                    return bad("asset " + a.name() + ": " + p);
+                if (fs::path(a.name()).lexically_normal().string() != a.name())
+                    return bad("asset " + a.name() + ": name is not in normal form");
+                if (!names.insert(a.name()).second)
+                    return bad("asset " + a.name() + " is listed twice");
+                if (!wire::is_sha256_hex(a.sha256()))
+                    return bad("asset " + a.name() + ": '" + a.sha256() +
+                               "' is not a SHA-256 in lowercase hex");
+                if (!c_.store().has_blob(a.sha256()) || !fs::exists(c_.blob_path(a.sha256())))
+                    return Status(StatusCode::FAILED_PRECONDITION,
+                                  "asset " + a.name() + " (" + a.sha256() +
+                                      ") has not been uploaded");
+                has_scene |= a.name() == req.scene();
+                job.assets.push_back(a);
+            }
+            if (!has_scene) return bad("scene '" + req.scene() + "' is not among the assets");
+        } else if (!fs::path(job.shared_root).is_absolute()) {
+            return bad("shared_root must be an absolute path, got '" + job.shared_root + "'");
+        }
+        const JobAssets assets = job_assets(c_, job);
+        const auto* map = assets.shared ? nullptr : &assets.map;
+        // Full validation: the first frame loads, every frame's assets are there, the spec fits.
+        std::unique_ptr<Scene> first =
+            load_job_frame(assets.scene_path, spec, spec.first_frame, map, 1, false, job.scene);
+        resolve_job_spec(spec, first->frames);
+        list_scene_assets(assets.scene_path, spec.first_frame, spec.last_frame, !assets.shared, map,
+                          job.scene);
+        const std::vector<TileTask> tasks = job_frame_tasks(*first, spec);
+        std::vector<NewFrame> frames;
+        for (int f = spec.first_frame; f <= spec.last_frame; ++f) {
+            NewFrame nf;
+            nf.frame = f;
+            nf.output = fs::path(frame_output_path(spec.output, f)).lexically_normal().string();
+            nf.tasks = tasks;
+            for (TileTask& t : nf.tasks) t.frame = f;
+            frames.push_back(std::move(nf));
+        }
+        v1::JobSpec stored = wire::to_proto(spec); // frames resolved
+        resp->set_job_id(c_.store().create_job(stored, job.scene, job.shared_root, job.assets, frames));
+        std::fprintf(stderr, "umbra-coordinator: job %s: %s, frames %d-%d, %zu tasks per frame\n",
+                     resp->job_id().c_str(), job.scene.c_str(), spec.first_frame, spec.last_frame,
+                     tasks.size());
+        return Status::OK;
+    }
+
+    Coordinator& c_;
+};
+
+} // namespace
+
+std::unique_ptr<grpc::Service> make_job_service(Coordinator& c) {
+    return std::make_unique<JobServiceImpl>(c);
+}
+
+} // namespace umbra::coord

@@ -1,0 +1,512 @@
+#include "coordinator/job_store.h"
+
+#include <chrono>
+#include <random>
+#include <sstream>
+
+namespace umbra::coord {
+
+double unix_now() {
+    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+        .count();
+}
+
+namespace {
+
+std::string random_hex(int bytes) {
+    static thread_local std::mt19937_64 rng{std::random_device{}()};
+    static const char* d = "0123456789abcdef";
+    std::string s;
+    for (int i = 0; i < bytes; ++i) {
+        const unsigned v = unsigned(rng() & 255);
+        s += d[v >> 4], s += d[v & 15];
+    }
+    return s;
+}
+
+std::string join_masks(const std::vector<uint32_t>& v) {
+    std::string s;
+    for (uint32_t m : v) {
+        if (!s.empty()) s += ',';
+        s += std::to_string(m);
+    }
+    return s;
+}
+
+std::vector<uint32_t> split_masks(const std::string& s) {
+    std::vector<uint32_t> v;
+    std::stringstream ss(s);
+    std::string item;
+    while (std::getline(ss, item, ','))
+        if (!item.empty()) v.push_back(uint32_t(std::stoul(item)));
+    return v;
+}
+
+constexpr const char* kSchema = R"(
+CREATE TABLE IF NOT EXISTS jobs(
+  id TEXT PRIMARY KEY, seq INTEGER NOT NULL, spec BLOB NOT NULL, scene TEXT NOT NULL,
+  shared_root TEXT NOT NULL, state INTEGER NOT NULL, priority INTEGER NOT NULL,
+  submitted REAL NOT NULL, finished REAL NOT NULL DEFAULT 0, error TEXT NOT NULL DEFAULT '');
+CREATE TABLE IF NOT EXISTS job_assets(
+  job_id TEXT NOT NULL REFERENCES jobs(id), name TEXT NOT NULL, sha256 TEXT NOT NULL,
+  size INTEGER NOT NULL, PRIMARY KEY(job_id, name));
+CREATE TABLE IF NOT EXISTS frames(
+  job_id TEXT NOT NULL REFERENCES jobs(id), frame INTEGER NOT NULL, output TEXT NOT NULL,
+  tasks_total INTEGER NOT NULL, tasks_done INTEGER NOT NULL DEFAULT 0,
+  written INTEGER NOT NULL DEFAULT 0, disabled_layers TEXT NOT NULL DEFAULT '',
+  PRIMARY KEY(job_id, frame));
+CREATE TABLE IF NOT EXISTS tasks(
+  id INTEGER PRIMARY KEY, job_id TEXT NOT NULL REFERENCES jobs(id), frame INTEGER NOT NULL,
+  x0 INTEGER, y0 INTEGER, x1 INTEGER, y1 INTEGER, s0 INTEGER, s1 INTEGER,
+  state INTEGER NOT NULL DEFAULT 0, attempts INTEGER NOT NULL DEFAULT 0,
+  worker_id TEXT NOT NULL DEFAULT '', lease_id TEXT NOT NULL DEFAULT '',
+  deadline REAL NOT NULL DEFAULT 0, spool TEXT NOT NULL DEFAULT '', error TEXT NOT NULL DEFAULT '');
+CREATE INDEX IF NOT EXISTS tasks_by_state ON tasks(state, job_id);
+CREATE INDEX IF NOT EXISTS tasks_by_frame ON tasks(job_id, frame);
+CREATE TABLE IF NOT EXISTS workers(
+  id TEXT PRIMARY KEY, name TEXT NOT NULL, cores INTEGER, memory INTEGER, version TEXT,
+  registered REAL, last_seen REAL, tasks_done INTEGER NOT NULL DEFAULT 0,
+  failures INTEGER NOT NULL DEFAULT 0);
+CREATE TABLE IF NOT EXISTS blobs(sha256 TEXT PRIMARY KEY, size INTEGER NOT NULL, added REAL);
+)";
+
+bool terminal(int s) {
+    return s == v1::JOB_DONE || s == v1::JOB_FAILED || s == v1::JOB_CANCELLED;
+}
+
+} // namespace
+
+JobStore::JobStore(const std::string& path) : db_(path) { db_.exec(kSchema); }
+
+void JobStore::changed() {
+    ++change_;
+    cv_.notify_all();
+}
+
+uint64_t JobStore::changes() {
+    std::lock_guard<std::mutex> l(mu_);
+    return change_;
+}
+
+uint64_t JobStore::wait_for_change(uint64_t seen, int timeout_ms) {
+    std::unique_lock<std::mutex> l(mu_);
+    cv_.wait_for(l, std::chrono::milliseconds(timeout_ms), [&] { return change_ != seen; });
+    return change_;
+}
+
+std::string JobStore::create_job(const v1::JobSpec& spec, const std::string& scene,
+                                 const std::string& shared_root,
+                                 const std::vector<v1::Asset>& assets,
+                                 const std::vector<NewFrame>& frames) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    int64_t seq = 1;
+    {
+        auto st = db_.prepare("SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs");
+        if (st.step()) seq = st.i64(0);
+    }
+    const std::string id = "job-" + std::to_string(seq) + "-" + random_hex(3);
+    db_.prepare("INSERT INTO jobs(id, seq, spec, scene, shared_root, state, priority, submitted) "
+                "VALUES(?, ?, ?, ?, ?, ?, ?, ?)")
+        .bind(1, id)
+        .bind(2, seq)
+        .bind_blob(3, spec.SerializeAsString())
+        .bind(4, scene)
+        .bind(5, shared_root)
+        .bind(6, int64_t(v1::JOB_QUEUED))
+        .bind(7, int64_t(spec.priority()))
+        .bind(8, unix_now())
+        .run();
+    auto asset = db_.prepare("INSERT INTO job_assets(job_id, name, sha256, size) VALUES(?,?,?,?)");
+    for (const v1::Asset& a : assets) {
+        asset.bind(1, id).bind(2, a.name()).bind(3, a.sha256()).bind(4, int64_t(a.size())).run();
+        asset.reset();
+    }
+    auto fr = db_.prepare("INSERT INTO frames(job_id, frame, output, tasks_total) VALUES(?,?,?,?)");
+    auto task = db_.prepare(
+        "INSERT INTO tasks(job_id, frame, x0, y0, x1, y1, s0, s1) VALUES(?,?,?,?,?,?,?,?)");
+    for (const NewFrame& f : frames) {
+        fr.bind(1, id).bind(2, int64_t(f.frame)).bind(3, f.output);
+        fr.bind(4, int64_t(f.tasks.size())).run();
+        fr.reset();
+        // Task ids grow in canonical order, which is the order the merger reads them back in.
+        for (const TileTask& t : f.tasks) {
+            task.bind(1, id).bind(2, int64_t(t.frame)).bind(3, int64_t(t.x0));
+            task.bind(4, int64_t(t.y0)).bind(5, int64_t(t.x1)).bind(6, int64_t(t.y1));
+            task.bind(7, int64_t(t.sample_begin)).bind(8, int64_t(t.sample_end)).run();
+            task.reset();
+        }
+    }
+    tx.commit();
+    changed();
+    return id;
+}
+
+v1::JobStatus JobStore::status_locked(Statement& r, bool with_frames) {
+    // r: id, spec, scene, state, submitted, finished, error
+    v1::JobStatus js;
+    js.set_job_id(r.text(0));
+    js.mutable_spec()->ParseFromString(r.text(1));
+    js.set_scene(r.text(2));
+    js.set_state(v1::JobState(r.i64(3)));
+    js.set_submitted_unix(r.f64(4));
+    js.set_finished_unix(r.f64(5));
+    js.set_error(r.text(6));
+    auto t = db_.prepare("SELECT state, COUNT(*) FROM tasks WHERE job_id = ? GROUP BY state");
+    t.bind(1, js.job_id());
+    while (t.step()) {
+        const int64_t n = t.i64(1);
+        js.set_tasks_total(js.tasks_total() + int32_t(n));
+        if (t.i64(0) == int64_t(TaskState::Done)) js.set_tasks_done(int32_t(n));
+        if (t.i64(0) == int64_t(TaskState::Leased)) js.set_tasks_running(int32_t(n));
+    }
+    auto f = db_.prepare("SELECT frame, tasks_total, tasks_done, written, output FROM frames "
+                         "WHERE job_id = ? ORDER BY frame");
+    f.bind(1, js.job_id());
+    while (f.step()) {
+        js.set_frames_total(js.frames_total() + 1);
+        if (f.i64(3)) js.set_frames_done(js.frames_done() + 1);
+        if (with_frames) {
+            v1::FrameStatus* fs = js.add_frames();
+            fs->set_frame(int32_t(f.i64(0)));
+            fs->set_tasks_total(int32_t(f.i64(1)));
+            fs->set_tasks_done(int32_t(f.i64(2)));
+            fs->set_written(f.i64(3) != 0);
+            fs->set_output(f.text(4));
+        }
+    }
+    return js;
+}
+
+std::optional<v1::JobStatus> JobStore::job_status(const std::string& job_id, bool with_frames) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare(
+        "SELECT id, spec, scene, state, submitted, finished, error FROM jobs WHERE id = ?");
+    r.bind(1, job_id);
+    if (!r.step()) return std::nullopt;
+    return status_locked(r, with_frames);
+}
+
+std::vector<v1::JobStatus> JobStore::list_jobs(int limit) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT id, spec, scene, state, submitted, finished, error FROM jobs "
+                         "ORDER BY seq DESC LIMIT ?");
+    r.bind(1, int64_t(limit > 0 ? limit : 100));
+    std::vector<v1::JobStatus> out;
+    while (r.step()) out.push_back(status_locked(r, false));
+    return out;
+}
+
+std::optional<v1::JobState> JobStore::cancel_job(const std::string& job_id) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    auto r = db_.prepare("SELECT state FROM jobs WHERE id = ?");
+    r.bind(1, job_id);
+    if (!r.step()) return std::nullopt;
+    const int state = int(r.i64(0));
+    if (terminal(state)) return v1::JobState(state);
+    db_.prepare("UPDATE jobs SET state = ?, finished = ? WHERE id = ?")
+        .bind(1, int64_t(v1::JOB_CANCELLED))
+        .bind(2, unix_now())
+        .bind(3, job_id)
+        .run();
+    // Running leases end at their next heartbeat, which finds the task dropped.
+    db_.prepare("UPDATE tasks SET state = ?, lease_id = '' WHERE job_id = ? AND state IN (0, 1)")
+        .bind(1, int64_t(TaskState::Dropped))
+        .bind(2, job_id)
+        .run();
+    tx.commit();
+    changed();
+    return v1::JOB_CANCELLED;
+}
+
+void JobStore::fail_job(const std::string& job_id, const std::string& error) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    db_.prepare("UPDATE jobs SET state = ?, finished = ?, error = ? WHERE id = ? AND state IN "
+                "(1, 2)")
+        .bind(1, int64_t(v1::JOB_FAILED))
+        .bind(2, unix_now())
+        .bind(3, error)
+        .bind(4, job_id)
+        .run();
+    db_.prepare("UPDATE tasks SET state = ?, lease_id = '' WHERE job_id = ? AND state IN (0, 1)")
+        .bind(1, int64_t(TaskState::Dropped))
+        .bind(2, job_id)
+        .run();
+    tx.commit();
+    changed();
+}
+
+std::string JobStore::register_worker(const std::string& name, int cores, uint64_t memory,
+                                      const std::string& version) {
+    std::lock_guard<std::mutex> l(mu_);
+    const std::string id = "w-" + random_hex(6);
+    const double now = unix_now();
+    db_.prepare("INSERT INTO workers(id, name, cores, memory, version, registered, last_seen) "
+                "VALUES(?,?,?,?,?,?,?)")
+        .bind(1, id)
+        .bind(2, name)
+        .bind(3, int64_t(cores))
+        .bind(4, int64_t(memory))
+        .bind(5, version)
+        .bind(6, now)
+        .bind(7, now)
+        .run();
+    changed();
+    return id;
+}
+
+bool JobStore::worker_known(const std::string& worker_id) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT 1 FROM workers WHERE id = ?");
+    r.bind(1, worker_id);
+    return r.step();
+}
+
+std::optional<Lease> JobStore::lease_task(const std::string& worker_id, double lease_seconds) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    const double now = unix_now();
+    db_.prepare("UPDATE workers SET last_seen = ? WHERE id = ?").bind(1, now).bind(2, worker_id).run();
+    // Priority first, then submission order; within a job, canonical task order.
+    auto r = db_.prepare(
+        "SELECT t.id, t.job_id, t.frame, t.x0, t.y0, t.x1, t.y1, t.s0, t.s1 FROM tasks t "
+        "JOIN jobs j ON j.id = t.job_id WHERE t.state = 0 AND j.state IN (1, 2) "
+        "ORDER BY j.priority DESC, j.seq ASC, t.id ASC LIMIT 1");
+    if (!r.step()) {
+        tx.commit();
+        return std::nullopt;
+    }
+    Lease lease;
+    lease.task_id = r.i64(0);
+    lease.job_id = r.text(1);
+    lease.task = {int(r.i64(2)), int(r.i64(3)), int(r.i64(4)), int(r.i64(5)),
+                  int(r.i64(6)), int(r.i64(7)), int(r.i64(8))};
+    lease.lease_id = random_hex(8);
+    db_.prepare("UPDATE tasks SET state = 1, worker_id = ?, lease_id = ?, deadline = ? WHERE id = ?")
+        .bind(1, worker_id)
+        .bind(2, lease.lease_id)
+        .bind(3, now + lease_seconds)
+        .bind(4, lease.task_id)
+        .run();
+    db_.prepare("UPDATE jobs SET state = 2 WHERE id = ? AND state = 1").bind(1, lease.job_id).run();
+    auto j = db_.prepare("SELECT spec, scene, shared_root FROM jobs WHERE id = ?");
+    j.bind(1, lease.job_id);
+    if (j.step()) {
+        lease.spec.ParseFromString(j.text(0));
+        lease.scene = j.text(1);
+        lease.shared_root = j.text(2);
+    }
+    auto a = db_.prepare("SELECT name, sha256, size FROM job_assets WHERE job_id = ? ORDER BY name");
+    a.bind(1, lease.job_id);
+    while (a.step()) {
+        v1::Asset asset;
+        asset.set_name(a.text(0));
+        asset.set_sha256(a.text(1));
+        asset.set_size(uint64_t(a.i64(2)));
+        lease.assets.push_back(asset);
+    }
+    tx.commit();
+    changed();
+    return lease;
+}
+
+bool JobStore::heartbeat(const std::string& worker_id, int64_t task_id, const std::string& lease_id,
+                         double lease_seconds) {
+    std::lock_guard<std::mutex> l(mu_);
+    const double now = unix_now();
+    db_.prepare("UPDATE workers SET last_seen = ? WHERE id = ?").bind(1, now).bind(2, worker_id).run();
+    if (task_id == 0) return true;
+    db_.prepare("UPDATE tasks SET deadline = ? WHERE id = ? AND lease_id = ? AND state = 1")
+        .bind(1, now + lease_seconds)
+        .bind(2, task_id)
+        .bind(3, lease_id)
+        .run();
+    return db_.changes() > 0;
+}
+
+std::optional<std::pair<std::string, TileTask>> JobStore::task_info(int64_t task_id) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT job_id, frame, x0, y0, x1, y1, s0, s1 FROM tasks WHERE id = ?");
+    r.bind(1, task_id);
+    if (!r.step()) return std::nullopt;
+    return std::make_pair(r.text(0), TileTask{int(r.i64(1)), int(r.i64(2)), int(r.i64(3)),
+                                              int(r.i64(4)), int(r.i64(5)), int(r.i64(6)),
+                                              int(r.i64(7))});
+}
+
+CompleteOutcome JobStore::complete_task(int64_t task_id, const std::string& lease_id,
+                                        const std::string& spool_path,
+                                        const std::vector<uint32_t>& disabled_layers) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    CompleteOutcome out;
+    auto r = db_.prepare("SELECT t.state, t.job_id, t.frame, t.worker_id, t.lease_id, j.state "
+                         "FROM tasks t JOIN jobs j ON j.id = t.job_id WHERE t.id = ?");
+    r.bind(1, task_id);
+    if (!r.step()) return out;
+    const int state = int(r.i64(0)), job_state = int(r.i64(5));
+    const std::string job_id = r.text(1), worker = r.text(3);
+    const int frame = int(r.i64(2));
+    // A result for a task that was re-queued (its lease expired) is still the right pixels:
+    // tiles are deterministic. Only a task already done, or dropped with its job, refuses it.
+    if (state == int(TaskState::Done) || state == int(TaskState::Dropped) || terminal(job_state))
+        return out;
+    (void)lease_id;
+    db_.prepare("UPDATE tasks SET state = 2, spool = ?, lease_id = '' WHERE id = ?")
+        .bind(1, spool_path)
+        .bind(2, task_id)
+        .run();
+    db_.prepare("UPDATE workers SET tasks_done = tasks_done + 1 WHERE id = ?").bind(1, worker).run();
+    db_.prepare("UPDATE frames SET tasks_done = tasks_done + 1, disabled_layers = ? "
+                "WHERE job_id = ? AND frame = ?")
+        .bind(1, join_masks(disabled_layers))
+        .bind(2, job_id)
+        .bind(3, int64_t(frame))
+        .run();
+    auto f = db_.prepare("SELECT tasks_total, tasks_done FROM frames WHERE job_id = ? AND frame = ?");
+    f.bind(1, job_id).bind(2, int64_t(frame));
+    if (f.step()) out.frame_ready = f.i64(0) == f.i64(1);
+    tx.commit();
+    out.accepted = true;
+    changed();
+    return out;
+}
+
+void JobStore::fail_task(int64_t task_id, const std::string& lease_id, const std::string& worker_id,
+                         const std::string& error, bool released, int max_attempts) {
+    std::string fail_job_id, fail_msg;
+    {
+        std::lock_guard<std::mutex> l(mu_);
+        Transaction tx(db_);
+        auto r = db_.prepare("SELECT state, attempts, job_id, frame, x0, y0 FROM tasks "
+                             "WHERE id = ? AND lease_id = ?");
+        r.bind(1, task_id).bind(2, lease_id);
+        if (!r.step() || r.i64(0) != int64_t(TaskState::Leased)) return;
+        const int attempts = int(r.i64(1)) + (released ? 0 : 1);
+        db_.prepare("UPDATE tasks SET state = 0, lease_id = '', worker_id = '', attempts = ?, "
+                    "error = ? WHERE id = ?")
+            .bind(1, int64_t(attempts))
+            .bind(2, error)
+            .bind(3, task_id)
+            .run();
+        if (!released)
+            db_.prepare("UPDATE workers SET failures = failures + 1 WHERE id = ?")
+                .bind(1, worker_id)
+                .run();
+        if (!released && attempts >= max_attempts) {
+            fail_job_id = r.text(2);
+            fail_msg = "task " + std::to_string(task_id) + " (frame " + std::to_string(r.i64(3)) +
+                       ", tile at " + std::to_string(r.i64(4)) + "," + std::to_string(r.i64(5)) +
+                       ") failed " + std::to_string(attempts) + " times; last error from worker " +
+                       worker_id + ": " + error;
+        }
+        tx.commit();
+        changed();
+    }
+    if (!fail_job_id.empty()) fail_job(fail_job_id, fail_msg);
+}
+
+int JobStore::requeue_expired() {
+    std::lock_guard<std::mutex> l(mu_);
+    db_.prepare("UPDATE tasks SET state = 0, lease_id = '', worker_id = '' "
+                "WHERE state = 1 AND deadline < ?")
+        .bind(1, unix_now())
+        .run();
+    const int n = int(db_.changes());
+    if (n) changed();
+    return n;
+}
+
+std::vector<FrameRef> JobStore::frames_to_merge() {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT f.job_id, f.frame FROM frames f JOIN jobs j ON j.id = f.job_id "
+                         "WHERE f.written = 0 AND f.tasks_done = f.tasks_total AND j.state IN (1, 2) "
+                         "ORDER BY j.seq, f.frame");
+    std::vector<FrameRef> out;
+    while (r.step()) out.push_back({r.text(0), int(r.i64(1))});
+    return out;
+}
+
+std::vector<std::string> JobStore::frame_spool(const std::string& job_id, int frame) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT spool FROM tasks WHERE job_id = ? AND frame = ? ORDER BY id");
+    r.bind(1, job_id).bind(2, int64_t(frame));
+    std::vector<std::string> out;
+    while (r.step()) out.push_back(r.text(0));
+    return out;
+}
+
+std::vector<uint32_t> JobStore::frame_disabled_layers(const std::string& job_id, int frame) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT disabled_layers FROM frames WHERE job_id = ? AND frame = ?");
+    r.bind(1, job_id).bind(2, int64_t(frame));
+    return r.step() ? split_masks(r.text(0)) : std::vector<uint32_t>{};
+}
+
+std::string JobStore::frame_output(const std::string& job_id, int frame) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT output FROM frames WHERE job_id = ? AND frame = ?");
+    r.bind(1, job_id).bind(2, int64_t(frame));
+    return r.step() ? r.text(0) : std::string();
+}
+
+void JobStore::frame_written(const std::string& job_id, int frame) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    db_.prepare("UPDATE frames SET written = 1 WHERE job_id = ? AND frame = ?")
+        .bind(1, job_id)
+        .bind(2, int64_t(frame))
+        .run();
+    auto r = db_.prepare("SELECT COUNT(*) FROM frames WHERE job_id = ? AND written = 0");
+    r.bind(1, job_id);
+    if (r.step() && r.i64(0) == 0)
+        db_.prepare("UPDATE jobs SET state = ?, finished = ? WHERE id = ? AND state IN (1, 2)")
+            .bind(1, int64_t(v1::JOB_DONE))
+            .bind(2, unix_now())
+            .bind(3, job_id)
+            .run();
+    tx.commit();
+    changed();
+}
+
+std::optional<Lease> JobStore::job_info(const std::string& job_id) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto j = db_.prepare("SELECT spec, scene, shared_root FROM jobs WHERE id = ?");
+    j.bind(1, job_id);
+    if (!j.step()) return std::nullopt;
+    Lease info;
+    info.job_id = job_id;
+    info.spec.ParseFromString(j.text(0));
+    info.scene = j.text(1);
+    info.shared_root = j.text(2);
+    auto a = db_.prepare("SELECT name, sha256, size FROM job_assets WHERE job_id = ?");
+    a.bind(1, job_id);
+    while (a.step()) {
+        v1::Asset asset;
+        asset.set_name(a.text(0));
+        asset.set_sha256(a.text(1));
+        asset.set_size(uint64_t(a.i64(2)));
+        info.assets.push_back(asset);
+    }
+    return info;
+}
+
+bool JobStore::has_blob(const std::string& sha256) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT 1 FROM blobs WHERE sha256 = ?");
+    r.bind(1, sha256);
+    return r.step();
+}
+
+void JobStore::add_blob(const std::string& sha256, uint64_t size) {
+    std::lock_guard<std::mutex> l(mu_);
+    db_.prepare("INSERT OR IGNORE INTO blobs(sha256, size, added) VALUES(?,?,?)")
+        .bind(1, sha256)
+        .bind(2, int64_t(size))
+        .bind(3, unix_now())
+        .run();
+}
+
+} // namespace umbra::coord

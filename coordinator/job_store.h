@@ -1,0 +1,98 @@
+#pragma once
+// The coordinator's durable state in SQLite (DIR/store.db): jobs, their assets, frames, tile
+// tasks with their leases, workers and known blobs. Every method is one transaction, so a crash
+// leaves either the old or the new state; finished tiles live in the spool and their rows say so.
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coordinator/sqlite_db.h"
+#include "core/film/tile.h"
+#include "umbra/v1/common.pb.h"
+
+namespace umbra::coord {
+
+enum class TaskState : int { Queued = 0, Leased = 1, Done = 2, Dropped = 3 };
+
+struct NewFrame {
+    int frame;
+    std::string output; // relative to the output root
+    std::vector<TileTask> tasks; // canonical order
+};
+
+struct Lease {
+    int64_t task_id;
+    std::string lease_id, job_id, scene, shared_root;
+    v1::JobSpec spec;
+    std::vector<v1::Asset> assets;
+    TileTask task;
+};
+
+struct FrameRef {
+    std::string job_id;
+    int frame;
+};
+
+struct CompleteOutcome {
+    bool accepted = false;
+    bool frame_ready = false; // the frame's last task just landed
+};
+
+class JobStore {
+public:
+    explicit JobStore(const std::string& path);
+
+    std::string create_job(const v1::JobSpec& spec, const std::string& scene,
+                           const std::string& shared_root, const std::vector<v1::Asset>& assets,
+                           const std::vector<NewFrame>& frames);
+    std::optional<v1::JobStatus> job_status(const std::string& job_id, bool with_frames);
+    std::vector<v1::JobStatus> list_jobs(int limit);
+    std::optional<v1::JobState> cancel_job(const std::string& job_id);
+    void fail_job(const std::string& job_id, const std::string& error);
+
+    std::string register_worker(const std::string& name, int cores, uint64_t memory,
+                                const std::string& version);
+    bool worker_known(const std::string& worker_id);
+    std::optional<Lease> lease_task(const std::string& worker_id, double lease_seconds);
+    bool heartbeat(const std::string& worker_id, int64_t task_id, const std::string& lease_id,
+                   double lease_seconds);
+    // The task's rectangle and job, for validating an upload; nullopt if unknown.
+    std::optional<std::pair<std::string, TileTask>> task_info(int64_t task_id);
+    CompleteOutcome complete_task(int64_t task_id, const std::string& lease_id,
+                                  const std::string& spool_path,
+                                  const std::vector<uint32_t>& disabled_layers);
+    // Counts an attempt (unless `released`) and fails the job after `max_attempts`.
+    void fail_task(int64_t task_id, const std::string& lease_id, const std::string& worker_id,
+                   const std::string& error, bool released, int max_attempts);
+    int requeue_expired();
+
+    std::vector<FrameRef> frames_to_merge();
+    std::vector<std::string> frame_spool(const std::string& job_id, int frame);
+    std::vector<uint32_t> frame_disabled_layers(const std::string& job_id, int frame);
+    std::string frame_output(const std::string& job_id, int frame);
+    void frame_written(const std::string& job_id, int frame);
+    // Job fields the merger needs.
+    std::optional<Lease> job_info(const std::string& job_id);
+
+    bool has_blob(const std::string& sha256);
+    void add_blob(const std::string& sha256, uint64_t size);
+
+    // Blocks until the store changes or `timeout_ms` passes; returns the change counter.
+    uint64_t wait_for_change(uint64_t seen, int timeout_ms);
+    uint64_t changes();
+
+private:
+    void changed();
+    v1::JobStatus status_locked(Statement& row, bool with_frames);
+    std::mutex mu_;
+    Database db_;
+    std::condition_variable cv_;
+    uint64_t change_ = 0;
+};
+
+double unix_now();
+
+} // namespace umbra::coord

@@ -1,0 +1,74 @@
+#pragma once
+// A thin RAII layer over the SQLite C API: prepared statements with typed binds, errors as
+// exceptions that carry SQLite's message and the statement.
+#include <cstdint>
+#include <sqlite3.h>
+#include <stdexcept>
+#include <string>
+
+namespace umbra::coord {
+
+struct DbError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+class Statement {
+public:
+    Statement(sqlite3* db, const char* sql);
+    ~Statement();
+    Statement(const Statement&) = delete;
+    Statement& operator=(const Statement&) = delete;
+    Statement& bind(int i, int64_t v);
+    Statement& bind(int i, double v);
+    Statement& bind(int i, const std::string& v);
+    Statement& bind_blob(int i, const std::string& bytes);
+    bool step(); // true: a row is ready
+    void run();  // steps to the end
+    void reset(); // ready to bind and run again
+    int64_t i64(int col) const;
+    double f64(int col) const;
+    std::string text(int col) const;
+    bool is_null(int col) const;
+
+private:
+    sqlite3* db_;
+    sqlite3_stmt* st_ = nullptr;
+    std::string sql_;
+};
+
+class Database {
+public:
+    explicit Database(const std::string& path);
+    ~Database();
+    Database(const Database&) = delete;
+    Database& operator=(const Database&) = delete;
+    void exec(const char* sql);
+    Statement prepare(const char* sql) { return Statement(db_, sql); }
+    int64_t changes() const { return sqlite3_changes(db_); }
+    int64_t last_insert_id() const { return sqlite3_last_insert_rowid(db_); }
+
+private:
+    sqlite3* db_ = nullptr;
+};
+
+// BEGIN IMMEDIATE ... COMMIT, rolled back if not committed (an exception on the way).
+class Transaction {
+public:
+    explicit Transaction(Database& db) : db_(db) { db_.exec("BEGIN IMMEDIATE"); }
+    ~Transaction() {
+        if (!done_) try {
+                db_.exec("ROLLBACK");
+            } catch (...) {
+            }
+    }
+    void commit() {
+        db_.exec("COMMIT");
+        done_ = true;
+    }
+
+private:
+    Database& db_;
+    bool done_ = false;
+};
+
+} // namespace umbra::coord

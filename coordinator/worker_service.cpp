@@ -1,0 +1,147 @@
+// WorkerService: registration, leases with deadlines, heartbeats, streamed results into the
+// spool, failures.
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <grpcpp/grpcpp.h>
+
+#include "coordinator/coordinator.h"
+#include "core/film/tile_codec.h"
+#include "proto/wire/channel.h"
+#include "proto/wire/spec_convert.h"
+#include "proto/wire/verified_file.h"
+#include "umbra/v1/workers.grpc.pb.h"
+
+namespace umbra::coord {
+namespace {
+
+using grpc::ServerContext;
+using grpc::Status;
+using grpc::StatusCode;
+
+// A 1023-layer 64x64 tile is ~50 MB; anything far beyond is not a tile.
+constexpr uint64_t kMaxTileBytes = uint64_t(2) << 30;
+
+class WorkerServiceImpl final : public v1::WorkerService::Service {
+public:
+    explicit WorkerServiceImpl(Coordinator& c) : c_(c) {}
+
+    Status Register(ServerContext*, const v1::RegisterRequest* req,
+                    v1::RegisterResponse* resp) override {
+        RpcTimer timer(c_);
+        resp->set_worker_id(
+            c_.store().register_worker(req->name(), req->cores(), req->memory_bytes(), req->version()));
+        resp->set_heartbeat_seconds(std::max(1, int(c_.options().lease_seconds / 4)));
+        std::fprintf(stderr, "umbra-coordinator: worker %s registered as %s (%d cores, %s)\n",
+                     req->name().c_str(), resp->worker_id().c_str(), req->cores(),
+                     req->version().c_str());
+        return Status::OK;
+    }
+
+    Status LeaseTask(ServerContext*, const v1::LeaseTaskRequest* req,
+                     v1::LeaseTaskResponse* resp) override {
+        RpcTimer timer(c_);
+        if (!c_.store().worker_known(req->worker_id()))
+            return Status(StatusCode::UNAUTHENTICATED, "unknown worker; register first");
+        auto lease = c_.store().lease_task(req->worker_id(), c_.options().lease_seconds);
+        if (!lease) return Status::OK; // granted = false
+        resp->set_granted(true);
+        resp->set_task_id(lease->task_id);
+        resp->set_lease_id(lease->lease_id);
+        resp->set_lease_seconds(c_.options().lease_seconds);
+        resp->set_job_id(lease->job_id);
+        *resp->mutable_spec() = lease->spec;
+        resp->set_scene(lease->scene);
+        for (const auto& a : lease->assets) *resp->add_assets() = a;
+        resp->set_shared_root(lease->shared_root);
+        wire::to_proto(lease->task, resp->mutable_task());
+        return Status::OK;
+    }
+
+    Status Heartbeat(ServerContext*, const v1::HeartbeatRequest* req,
+                     v1::HeartbeatResponse* resp) override {
+        RpcTimer timer(c_);
+        resp->set_keep_going(c_.store().heartbeat(req->worker_id(), req->task_id(), req->lease_id(),
+                                                  c_.options().lease_seconds));
+        return Status::OK;
+    }
+
+    Status CompleteTask(ServerContext*, grpc::ServerReader<v1::CompleteTaskChunk>* reader,
+                        v1::CompleteTaskResponse* resp) override {
+        v1::CompleteTaskChunk msg;
+        if (!reader->Read(&msg) || !msg.has_header())
+            return Status(StatusCode::INVALID_ARGUMENT, "CompleteTask: the first message must be "
+                                                        "the header");
+        const v1::CompleteTaskHeader h = msg.header();
+        if (h.size() > kMaxTileBytes)
+            return Status(StatusCode::RESOURCE_EXHAUSTED, "tile result larger than 2 GiB");
+        const auto info = c_.store().task_info(h.task_id());
+        if (!info) return Status(StatusCode::NOT_FOUND, "no task " + std::to_string(h.task_id()));
+        // One spool file per lease: a duplicate upload never touches the accepted copy.
+        std::string lease = h.lease_id();
+        for (char& ch : lease)
+            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+        const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
+                                       std::to_string(h.task_id()) + "." + lease + ".tile";
+        const std::string incoming = final_path + ".incoming";
+        // Bytes go straight to the spool file, never all in memory at once on the way in.
+        wire::VerifiedFileWriter out(incoming);
+        while (reader->Read(&msg)) {
+            if (out.size() + msg.data().size() > h.size())
+                return Status(StatusCode::INVALID_ARGUMENT, "more bytes than the header announced");
+            if (!out.write(msg.data().data(), msg.data().size()))
+                return Status(StatusCode::INTERNAL, out.error());
+        }
+        RpcTimer timer(c_);
+        if (!out.commit("", int64_t(h.size())))
+            return Status(StatusCode::INVALID_ARGUMENT, out.error());
+        // Validate what was spooled before it counts: it must decode and be this task's tile.
+        std::ifstream in(incoming, std::ios::binary);
+        std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)), {});
+        TileResult tile;
+        std::string err;
+        const TileTask& want = info->second;
+        bool ok = decode_tile(data.data(), data.size(), &tile, &err);
+        if (ok && (tile.task.frame != want.frame || tile.task.x0 != want.x0 ||
+                   tile.task.y0 != want.y0 || tile.task.x1 != want.x1 || tile.task.y1 != want.y1 ||
+                   tile.task.sample_begin != want.sample_begin ||
+                   tile.task.sample_end != want.sample_end))
+            ok = false, err = "the result is for another tile";
+        if (!ok) {
+            std::remove(incoming.c_str());
+            return Status(StatusCode::INVALID_ARGUMENT,
+                          "task " + std::to_string(h.task_id()) + ": bad tile result: " + err);
+        }
+        std::error_code ec;
+        std::filesystem::rename(incoming, final_path, ec);
+        if (ec) return Status(StatusCode::INTERNAL, final_path + ": " + ec.message());
+        const std::vector<uint32_t> disabled(h.disabled_layers().begin(), h.disabled_layers().end());
+        const CompleteOutcome o = c_.store().complete_task(h.task_id(), h.lease_id(), final_path,
+                                                           disabled);
+        resp->set_accepted(o.accepted);
+        if (!o.accepted) std::remove(final_path.c_str()); // a duplicate: harmless, dropped
+        if (o.frame_ready) c_.frame_ready(info->first, want.frame);
+        return Status::OK;
+    }
+
+    Status FailTask(ServerContext*, const v1::FailTaskRequest* req, v1::FailTaskResponse*) override {
+        RpcTimer timer(c_);
+        c_.store().fail_task(req->task_id(), req->lease_id(), req->worker_id(), req->error(),
+                             req->released(), c_.options().max_attempts);
+        if (!req->released())
+            std::fprintf(stderr, "umbra-coordinator: task %lld failed on %s: %s\n",
+                         (long long)req->task_id(), req->worker_id().c_str(), req->error().c_str());
+        return Status::OK;
+    }
+
+private:
+    Coordinator& c_;
+};
+
+} // namespace
+
+std::unique_ptr<grpc::Service> make_worker_service(Coordinator& c) {
+    return std::make_unique<WorkerServiceImpl>(c);
+}
+
+} // namespace umbra::coord

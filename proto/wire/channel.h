@@ -1,0 +1,27 @@
+#pragma once
+// What every farm program agrees on about the wire: chunk size, message limits, channels.
+#include <cstddef>
+#include <memory>
+#include <string>
+
+namespace grpc {
+class Channel;
+class ServerBuilder;
+class ClientContext;
+} // namespace grpc
+
+namespace umbra::wire {
+
+// Streamed payloads (tile results, blobs, EXRs) travel in chunks of this size, well under
+// gRPC's 4 MB default, so no side needs a raised limit for bulk data.
+constexpr size_t kChunkBytes = 1 << 20;
+// Largest single message accepted: a chunk plus its envelope, or a job with many assets.
+constexpr int kMaxMessageBytes = 16 << 20;
+
+// An insecure channel to HOST:PORT with Umbra's limits (TLS and tokens: see docs/farm.md).
+std::shared_ptr<grpc::Channel> make_channel(const std::string& target);
+void configure_server(grpc::ServerBuilder& builder);
+// Sets a deadline `seconds` from now on `ctx`.
+void set_deadline(grpc::ClientContext& ctx, double seconds);
+
+} // namespace umbra::wire

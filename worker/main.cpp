@@ -1,0 +1,34 @@
+// umbra-worker: pulls tile tasks from a coordinator and renders them with all its threads.
+#include <CLI/CLI.hpp>
+#include <csignal>
+
+#include "worker/worker.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+} // namespace
+
+int main(int argc, char** argv) {
+    umbra::worker::WorkerOptions o;
+    double cache_gb = 20;
+    CLI::App app{"umbra-worker: renders tile tasks leased from an umbra-coordinator"};
+    app.add_option("--coordinator", o.coordinator, "Coordinator address HOST:PORT")->required();
+    app.add_option("--threads", o.threads, "Render threads (default: all cores)")
+        ->check(CLI::Range(1, 4096));
+    app.add_option("--cache", o.cache_dir, "Local asset cache folder");
+    app.add_option("--cache-size", cache_gb, "Asset cache bound in GB")->check(CLI::Range(0.0, 1e6));
+    app.add_option("--name", o.name, "Worker name shown by the coordinator (default host:pid)");
+    app.add_option("--max-tasks", o.max_tasks, "Exit after this many tasks (0: never)")
+        ->check(CLI::NonNegativeNumber);
+    CLI11_PARSE(app, argc, argv);
+    o.cache_bytes = uint64_t(cache_gb * 1e9);
+    std::signal(SIGTERM, on_signal);
+    std::signal(SIGINT, on_signal);
+    try {
+        return umbra::worker::run_worker(o, g_stop);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "umbra-worker: error: %s\n", e.what());
+        return 1;
+    }
+}

@@ -1,0 +1,317 @@
+#include "worker/worker.h"
+
+#include <chrono>
+#include <condition_variable>
+#include <filesystem>
+#include <grpcpp/grpcpp.h>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <unistd.h>
+
+#include "core/film/tile_codec.h"
+#include "core/job/job_spec.h"
+#include "core/render/render_tile.h"
+#include "core/scene/scene_assets.h"
+#include "proto/wire/channel.h"
+#include "proto/wire/spec_convert.h"
+#include "umbra/v1/assets.grpc.pb.h"
+#include "umbra/v1/workers.grpc.pb.h"
+#include "worker/asset_cache.h"
+
+namespace umbra::worker {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void log(const char* fmt, const std::string& a = "", const std::string& b = "") {
+    std::fprintf(stderr, fmt, a.c_str(), b.c_str());
+    std::fflush(stderr);
+}
+
+uint64_t memory_bytes() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && size > 0 ? uint64_t(pages) * uint64_t(size) : 0;
+}
+
+// The scene of one (job, frame), kept between that frame's tasks: reloading a 1 GB VDB per tile
+// would dwarf the render.
+struct LoadedFrame {
+    std::string job_id;
+    int frame = 0;
+    std::unique_ptr<Scene> scene;
+};
+
+class Worker {
+public:
+    Worker(const WorkerOptions& o, const std::atomic<bool>& stop)
+        : o_(o), stop_(stop), channel_(wire::make_channel(o.coordinator)),
+          workers_(v1::WorkerService::NewStub(channel_)),
+          assets_(v1::AssetService::NewStub(channel_)), cache_(o.cache_dir, o.cache_bytes) {
+        threads_ = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    }
+
+    int run() {
+        if (!register_self()) return stop_ ? 0 : 1;
+        double wait = o_.idle_poll_seconds;
+        int done = 0;
+        while (!stop_ && (o_.max_tasks == 0 || done < o_.max_tasks)) {
+            v1::LeaseTaskResponse lease;
+            grpc::ClientContext ctx;
+            wire::set_deadline(ctx, 10);
+            v1::LeaseTaskRequest req;
+            req.set_worker_id(id_);
+            const grpc::Status s = workers_->LeaseTask(&ctx, req, &lease);
+            if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
+                // The coordinator lost us (a fresh store): register again.
+                if (!register_self()) return stop_ ? 0 : 1;
+                continue;
+            }
+            if (!s.ok() || !lease.granted()) {
+                if (!s.ok()) log("umbra-worker: lease failed: %s%s\n", s.error_message());
+                sleep_for(wait);
+                wait = std::min(2.0, wait * 1.5);
+                continue;
+            }
+            wait = o_.idle_poll_seconds;
+            run_task(lease);
+            ++done;
+        }
+        return 0;
+    }
+
+private:
+    void sleep_for(double seconds) {
+        const auto until = Clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000));
+        while (!stop_ && Clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+
+    bool register_self() {
+        char host[256] = {0};
+        ::gethostname(host, sizeof host - 1);
+        const std::string name =
+            o_.name.empty() ? std::string(host) + ":" + std::to_string(::getpid()) : o_.name;
+        double wait = 0.2;
+        while (!stop_) {
+            v1::RegisterRequest req;
+            req.set_name(name);
+            req.set_cores(threads_);
+            req.set_memory_bytes(memory_bytes());
+            req.set_version(UMBRA_VERSION);
+            v1::RegisterResponse resp;
+            grpc::ClientContext ctx;
+            wire::set_deadline(ctx, 5);
+            const grpc::Status s = workers_->Register(&ctx, req, &resp);
+            if (s.ok()) {
+                id_ = resp.worker_id();
+                heartbeat_seconds_ = std::max(1, resp.heartbeat_seconds());
+                log("umbra-worker: registered as %s with %s\n", id_, o_.coordinator);
+                return true;
+            }
+            log("umbra-worker: cannot register with %s: %s; retrying\n", o_.coordinator,
+                s.error_message());
+            sleep_for(wait);
+            wait = std::min(5.0, wait * 2);
+        }
+        return false;
+    }
+
+    std::string fetch_blob(const std::string& sha, const std::function<bool(const void*, size_t)>& sink) {
+        grpc::ClientContext ctx;
+        v1::FetchBlobRequest req;
+        req.set_sha256(sha);
+        auto reader = assets_->FetchBlob(&ctx, req);
+        v1::Chunk chunk;
+        while (reader->Read(&chunk))
+            if (!sink(chunk.data().data(), chunk.data().size())) {
+                ctx.TryCancel();
+                reader->Finish();
+                return "cannot write to the cache";
+            }
+        const grpc::Status s = reader->Finish();
+        return s.ok() ? "" : s.error_message();
+    }
+
+    // Builds or reuses the frame's scene; fetches the job's assets into the cache first.
+    Scene& frame_scene(const v1::LeaseTaskResponse& lease) {
+        const int frame = lease.task().frame();
+        if (loaded_.scene && loaded_.job_id == lease.job_id() && loaded_.frame == frame)
+            return *loaded_.scene;
+        loaded_ = LoadedFrame();
+        const JobSpec spec = wire::from_proto(lease.spec());
+        std::unique_ptr<Scene> scene;
+        if (!lease.shared_root().empty()) {
+            const std::string path =
+                (std::filesystem::path(lease.shared_root()) / lease.scene()).string();
+            scene = load_job_frame(path, spec, frame, nullptr, threads_, true, lease.scene());
+        } else {
+            // Only this frame's files: a frame pattern's other frames wait for their own tasks.
+            std::set<std::string> pinned;
+            std::map<std::string, std::string> local;
+            const auto need = [&](const v1::Asset& a) {
+                local[a.name()] = cache_.ensure(a.sha256(), a.size(), [this](auto& sha, auto& sink) {
+                    return fetch_blob(sha, sink);
+                });
+                pinned.insert(a.sha256());
+            };
+            const std::set<std::string> wanted = frame_asset_names(lease, frame);
+            for (const v1::Asset& a : lease.assets())
+                if (wanted.count(a.name())) need(a);
+            cache_.trim(pinned);
+            const std::string scene_path = local.at(lease.scene());
+            scene = load_job_frame(scene_path, spec, frame, &local, threads_, true, lease.scene());
+        }
+        loaded_.job_id = lease.job_id();
+        loaded_.frame = frame;
+        loaded_.scene = std::move(scene);
+        return *loaded_.scene;
+    }
+
+    // The job's asset names this frame uses: the scene, names without a frame number, and names
+    // whose frame-pattern expansion is this frame (the coordinator sends all of them).
+    std::set<std::string> frame_asset_names(const v1::LeaseTaskResponse& lease, int frame) {
+        std::set<std::string> names{lease.scene()};
+        // Fetching the scene first lets the frame's own names be computed from its patterns.
+        const v1::Asset* scene_asset = nullptr;
+        for (const v1::Asset& a : lease.assets())
+            if (a.name() == lease.scene()) scene_asset = &a;
+        if (!scene_asset) throw std::runtime_error("the job's scene is not among its assets");
+        std::map<std::string, std::string> all;
+        for (const v1::Asset& a : lease.assets()) all[a.name()] = "";
+        const std::string scene_path = cache_.ensure(
+            scene_asset->sha256(), scene_asset->size(),
+            [this](auto& sha, auto& sink) { return fetch_blob(sha, sink); });
+        for (const SceneAsset& a :
+             list_scene_assets(scene_path, frame, frame, true, &all, lease.scene()))
+            names.insert(a.name);
+        return names;
+    }
+
+    void run_task(const v1::LeaseTaskResponse& lease) {
+        std::atomic<bool> cancel{false};
+        std::mutex mu;
+        std::condition_variable cv;
+        bool finished = false;
+        // Heartbeats keep the lease while the tile renders; a refused one cancels the render.
+        std::thread heartbeat([&] {
+            std::unique_lock<std::mutex> l(mu);
+            while (!cv.wait_for(l, std::chrono::seconds(heartbeat_seconds_), [&] { return finished; })) {
+                l.unlock();
+                v1::HeartbeatRequest req;
+                req.set_worker_id(id_);
+                req.set_task_id(lease.task_id());
+                req.set_lease_id(lease.lease_id());
+                v1::HeartbeatResponse resp;
+                grpc::ClientContext ctx;
+                wire::set_deadline(ctx, 5);
+                if (workers_->Heartbeat(&ctx, req, &resp).ok() && !resp.keep_going()) cancel = true;
+                l.lock();
+            }
+        });
+        std::string error;
+        bool released = false;
+        try {
+            Scene& scene = frame_scene(lease);
+            const TileTask task = wire::from_proto(lease.task());
+            std::atomic<bool>* flag = &cancel;
+            // SIGTERM also stops the render; the lease is then handed back.
+            std::thread watch([&] {
+                while (!finished && !cancel) {
+                    if (stop_) cancel = true;
+                    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+                }
+            });
+            TileResult tile;
+            try {
+                tile = render_tile_parallel(scene, task, threads_, flag);
+            } catch (...) {
+                {
+                    std::lock_guard<std::mutex> l(mu);
+                    finished = true;
+                }
+                watch.join();
+                throw;
+            }
+            {
+                std::lock_guard<std::mutex> l(mu);
+                finished = true;
+            }
+            watch.join();
+            upload(lease, scene, tile);
+        } catch (const RenderCancelled&) {
+            released = stop_;
+            error = stop_ ? "worker shutting down" : "lease revoked";
+        } catch (const std::exception& e) {
+            error = e.what();
+        }
+        {
+            std::lock_guard<std::mutex> l(mu);
+            finished = true;
+        }
+        cv.notify_all();
+        heartbeat.join();
+        if (!error.empty()) {
+            if (error != "lease revoked") {
+                log("umbra-worker: task failed: %s%s\n", error);
+                v1::FailTaskRequest req;
+                req.set_worker_id(id_);
+                req.set_task_id(lease.task_id());
+                req.set_lease_id(lease.lease_id());
+                req.set_error(error);
+                req.set_released(released);
+                v1::FailTaskResponse resp;
+                grpc::ClientContext ctx;
+                wire::set_deadline(ctx, 5);
+                workers_->FailTask(&ctx, req, &resp);
+            }
+            // A scene that failed to build is not kept.
+            loaded_ = LoadedFrame();
+        }
+    }
+
+    void upload(const v1::LeaseTaskResponse& lease, const Scene& scene, const TileResult& tile) {
+        const std::vector<uint8_t> bytes = encode_tile(tile);
+        v1::CompleteTaskResponse resp;
+        grpc::ClientContext ctx;
+        wire::set_deadline(ctx, 600);
+        auto writer = workers_->CompleteTask(&ctx, &resp);
+        v1::CompleteTaskChunk msg;
+        v1::CompleteTaskHeader* h = msg.mutable_header();
+        h->set_worker_id(id_);
+        h->set_task_id(lease.task_id());
+        h->set_lease_id(lease.lease_id());
+        h->set_size(bytes.size());
+        h->set_render_seconds(tile.stats.seconds);
+        for (uint32_t m : scene.shadow_layers.disabled_layers) h->add_disabled_layers(m);
+        bool ok = writer->Write(msg);
+        for (size_t off = 0; ok && off < bytes.size(); off += wire::kChunkBytes) {
+            v1::CompleteTaskChunk data;
+            data.set_data(bytes.data() + off, std::min(wire::kChunkBytes, bytes.size() - off));
+            ok = writer->Write(data);
+        }
+        writer->WritesDone();
+        const grpc::Status s = writer->Finish();
+        if (!s.ok()) throw std::runtime_error("uploading the result failed: " + s.error_message());
+    }
+
+    const WorkerOptions& o_;
+    const std::atomic<bool>& stop_;
+    std::shared_ptr<grpc::Channel> channel_;
+    std::unique_ptr<v1::WorkerService::Stub> workers_;
+    std::unique_ptr<v1::AssetService::Stub> assets_;
+    AssetCache cache_;
+    std::string id_;
+    int threads_ = 1;
+    int heartbeat_seconds_ = 5;
+    LoadedFrame loaded_;
+};
+
+} // namespace
+
+int run_worker(const WorkerOptions& options, const std::atomic<bool>& stop) {
+    Worker w(options, stop);
+    return w.run();
+}
+
+} // namespace umbra::worker

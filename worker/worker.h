@@ -1,0 +1,24 @@
+#pragma once
+// umbra-worker's loop: register, lease a task, make sure its assets are local, build (or reuse)
+// the frame's scene, render the tile with all threads while a heartbeat keeps the lease, stream
+// the result back; on SIGTERM, return the lease and leave.
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+namespace umbra::worker {
+
+struct WorkerOptions {
+    std::string coordinator = "127.0.0.1:7878";
+    int threads = 0; // 0: all cores
+    std::string cache_dir = "umbra-cache";
+    uint64_t cache_bytes = uint64_t(20) << 30;
+    std::string name;
+    double idle_poll_seconds = 0.25; // first wait when there is no work; backs off to 2 s
+    int max_tasks = 0;               // 0: run until stopped (tests and benchmarks set it)
+};
+
+// Runs until `stop` becomes true (or max_tasks are done). Returns the process exit status.
+int run_worker(const WorkerOptions& options, const std::atomic<bool>& stop);
+
+} // namespace umbra::worker
