@@ -3,9 +3,11 @@ include(GoogleTest)
 
 file(GLOB UMBRA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(umbra_tests ${UMBRA_TEST_SOURCES} test_support.cpp)
-target_link_libraries(umbra_tests PRIVATE umbra_core GTest::gtest GTest::gtest_main OpenVDB::openvdb OpenEXR::OpenEXR)
+target_link_libraries(umbra_tests PRIVATE umbra_core umbra_coordinator umbra_worker GTest::gtest GTest::gtest_main OpenVDB::openvdb OpenEXR::OpenEXR)
 target_compile_definitions(umbra_tests PRIVATE
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  UMBRA_CLI="$<TARGET_FILE:umbra>")
-add_dependencies(umbra_tests umbra scene_assets)
+  UMBRA_CLI="$<TARGET_FILE:umbra>"
+  UMBRA_COORDINATOR="$<TARGET_FILE:umbra-coordinator>"
+  UMBRA_WORKER="$<TARGET_FILE:umbra-worker>")
+add_dependencies(umbra_tests umbra umbra-coordinator umbra-worker scene_assets)
 gtest_discover_tests(umbra_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
