@@ -45,12 +45,18 @@ int rpc_fail(const char* what, const grpc::Status& s, const std::string& target)
 
 const char* state_name(v1::JobState s) {
     switch (s) {
-    case v1::JOB_QUEUED: return "queued";
-    case v1::JOB_RUNNING: return "running";
-    case v1::JOB_DONE: return "done";
-    case v1::JOB_FAILED: return "failed";
-    case v1::JOB_CANCELLED: return "cancelled";
-    default: return "unknown";
+    case v1::JOB_QUEUED:
+        return "queued";
+    case v1::JOB_RUNNING:
+        return "running";
+    case v1::JOB_DONE:
+        return "done";
+    case v1::JOB_FAILED:
+        return "failed";
+    case v1::JOB_CANCELLED:
+        return "cancelled";
+    default:
+        return "unknown";
     }
 }
 
@@ -292,16 +298,18 @@ void add_farm_commands(CLI::App& app) {
     CLI::App* submit = app.add_subcommand("submit", "Submit a scene to the farm as a job");
     submit->add_option("scene", a->scene, "Scene file (JSON)")->required();
     add_coordinator_option(submit, *a);
-    submit->add_option("-o,--output", a->output,
-                       "Output EXR pattern relative to the coordinator's output root; #### is the "
-                       "frame number")
+    submit
+        ->add_option("-o,--output", a->output,
+                     "Output EXR pattern relative to the coordinator's output root; #### is the "
+                     "frame number")
         ->required();
     submit->add_option("--frames", a->frames, "F or A-B (default: the scene's render.frames)");
     submit->add_option("--resolution", a->resolution, "WxH (overrides the scene)");
     submit->add_option("--spp", a->spp, "Samples per pixel")->check(CLI::Range(1, 1 << 20));
     submit->add_option("--tile", a->tile, "Tile size in pixels")->check(CLI::Range(1, 16384));
-    submit->add_option("--sample-splits", a->sample_splits,
-                       "Tasks per tile, by sample range (merged by weighted sum)")
+    submit
+        ->add_option("--sample-splits", a->sample_splits,
+                     "Tasks per tile, by sample range (merged by weighted sum)")
         ->check(CLI::Range(1, 4096));
     submit->add_option("--seed", a->seed, "Sampler seed")->check(CLI::NonNegativeNumber);
     submit->add_option("--casters", a->casters, "Comma-separated shadow casters (\"\" = none)")
@@ -309,8 +317,9 @@ void add_farm_commands(CLI::App& app) {
     submit->add_option("--priority", a->priority, "Higher runs first");
     submit->add_flag("--shared", a->shared,
                      "Workers read the scene's folder in place (shared filesystem); no upload");
-    submit->add_flag("--wait", a->wait, "Follow the job with a progress bar; non-zero exit unless "
-                                        "it finishes");
+    submit->add_flag("--wait", a->wait,
+                     "Follow the job with a progress bar; non-zero exit unless "
+                     "it finishes");
     submit->add_flag("-q,--quiet", a->quiet, "No progress or summary");
     submit->final_callback([a] { throw CLI::RuntimeError(run_submit(*a)); });
 
@@ -323,7 +332,8 @@ void add_farm_commands(CLI::App& app) {
     watch->add_option("job", a->job, "Job id")->required();
     add_coordinator_option(watch, *a);
     watch->add_flag("-q,--quiet", a->quiet, "No progress bar");
-    watch->final_callback([a] { throw CLI::RuntimeError(watch_job(a->coordinator, a->job, a->quiet)); });
+    watch->final_callback(
+        [a] { throw CLI::RuntimeError(watch_job(a->coordinator, a->job, a->quiet)); });
 
     CLI::App* cancel = app.add_subcommand("cancel", "Cancel a job (running workers stop)");
     cancel->add_option("job", a->job, "Job id")->required();

@@ -44,6 +44,8 @@ void Progress::finish() {
     start_ = std::chrono::steady_clock::now();
 }
 
-void Progress::set_label(std::string label) { label_ = std::move(label); }
+void Progress::set_label(std::string label) {
+    label_ = std::move(label);
+}
 
 } // namespace umbra::cli

@@ -8,9 +8,9 @@
 
 #include "cli/progress.h"
 #include "core/io/frame_output.h"
+#include "core/io/png_io.h"
 #include "core/job/local_job.h"
 #include "core/scene/scene_assets.h"
-#include "core/io/png_io.h"
 #include "core/scene/scene_loader.h"
 
 namespace umbra::cli {
@@ -65,8 +65,8 @@ void write_previews(const std::string& out, const Scene& scene, const Image& img
     if (parts.size() <= 7)
         for (size_t i = 0; i < parts.size(); ++i) {
             const int ch = LayerLayout::channel(int(i) + 1);
-            const std::string lp = std::filesystem::path(out).replace_extension("").string() + "." +
-                                   parts[i] + ".png";
+            const std::string lp =
+                std::filesystem::path(out).replace_extension("").string() + "." + parts[i] + ".png";
             write_png_preview(lp, img, ch, ch + 1, ch + 2);
             *written += ", " + lp;
         }
@@ -125,9 +125,9 @@ int run_render(const RenderArgs& a) {
                      "umbra: rendering %s: %d frame%s (%d-%d), %dx%d, %d spp, %u threads, %dpx "
                      "tiles, %d casters, %d layers\n",
                      a.scene.c_str(), nframes, nframes == 1 ? "" : "s", spec.first_frame,
-                     spec.last_frame, scene->camera.width, scene->camera.height, scene->settings.spp,
-                     threads, a.tile,
-                     int(scene->shadow_layers.casters.size()), scene->layer_layout.num_layers());
+                     spec.last_frame, scene->camera.width, scene->camera.height,
+                     scene->settings.spp, threads, a.tile, int(scene->shadow_layers.casters.size()),
+                     scene->layer_layout.num_layers());
     Progress progress("render", a.quiet);
     int status = 0;
     RenderStats total;
@@ -137,7 +137,8 @@ int run_render(const RenderArgs& a) {
         if (!a.quiet && nframes > 1) progress.set_label("frame " + std::to_string(s.frame));
         if (!a.quiet && !s.shadow_layers.disabled_layers.empty())
             std::fprintf(stderr, "umbra: bootstrap pass (%d spp) disabled %d layers\n",
-                         s.shadow_layers.bootstrap_spp, int(s.shadow_layers.disabled_layers.size()));
+                         s.shadow_layers.bootstrap_spp,
+                         int(s.shadow_layers.disabled_layers.size()));
     };
     hooks.on_progress = [&](size_t d, size_t t) { progress.update(d, t); };
     hooks.on_frame_done = [&](const Scene& s, const std::string& path, const Image& img,

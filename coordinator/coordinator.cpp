@@ -14,12 +14,13 @@ namespace umbra::coord {
 
 namespace fs = std::filesystem;
 
-RpcTimer::RpcTimer(Coordinator& c) : c_(c), start_(std::chrono::steady_clock::now()) {}
+RpcTimer::RpcTimer(Coordinator& c, std::atomic<uint64_t>* into)
+    : c_(c), into_(into ? into : &c.rpc_micros), start_(std::chrono::steady_clock::now()) {}
 RpcTimer::~RpcTimer() {
-    c_.rpc_micros += uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(
-                                  std::chrono::steady_clock::now() - start_)
-                                  .count());
-    c_.rpc_count++;
+    *into_ += uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(
+                           std::chrono::steady_clock::now() - start_)
+                           .count());
+    if (into_ == &c_.rpc_micros) c_.rpc_count++;
 }
 
 struct Coordinator::Http {
@@ -38,7 +39,9 @@ Coordinator::Coordinator(CoordinatorOptions options) : opts_(std::move(options))
     for (const FrameRef& f : store_->frames_to_merge()) merger_->enqueue(f.job_id, f.frame);
 }
 
-Coordinator::~Coordinator() { shutdown(); }
+Coordinator::~Coordinator() {
+    shutdown();
+}
 
 std::string Coordinator::blob_path(const std::string& sha256) const {
     return opts_.data_dir + "/blobs/" + sha256.substr(0, 2) + "/" + sha256;
@@ -72,6 +75,8 @@ int Coordinator::start() {
         });
         http_->server.Get("/metrics", [this](const httplib::Request&, httplib::Response& r) {
             std::ostringstream m;
+            m << "# TYPE umbra_submit_seconds_total counter\numbra_submit_seconds_total "
+              << double(submit_micros) * 1e-6 << "\n";
             m << "# TYPE umbra_rpc_seconds_total counter\numbra_rpc_seconds_total "
               << double(rpc_micros) * 1e-6 << "\n# TYPE umbra_rpc_total counter\numbra_rpc_total "
               << rpc_count << "\n# TYPE umbra_frames_merged_total counter\n"
@@ -79,7 +84,17 @@ int Coordinator::start() {
               << "\n# TYPE umbra_merge_seconds_total counter\numbra_merge_seconds_total "
               << double(merger_->merge_micros) * 1e-6
               << "\n# TYPE umbra_merge_bytes_total counter\numbra_merge_bytes_total "
-              << merger_->bytes_merged << "\n";
+              << merger_->bytes_merged
+              << "\n# TYPE umbra_tiles_merged_total counter\numbra_tiles_merged_total "
+              << merger_->tiles_merged << "\n# TYPE umbra_tile_render_seconds_total counter\n"
+              << "umbra_tile_render_seconds_total " << double(merger_->tile_render_micros) * 1e-6
+              << "\n# TYPE umbra_merge_phase_seconds_total counter\n"
+              << "umbra_merge_phase_seconds_total{phase=\"scene\"} "
+              << double(merger_->load_micros) * 1e-6 << "\n"
+              << "umbra_merge_phase_seconds_total{phase=\"tiles\"} "
+              << double(merger_->add_micros) * 1e-6 << "\n"
+              << "umbra_merge_phase_seconds_total{phase=\"exr\"} "
+              << double(merger_->write_micros) * 1e-6 << "\n";
             r.set_content(m.str(), "text/plain; version=0.0.4");
         });
         const auto colon = opts_.http.rfind(':');

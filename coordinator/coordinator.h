@@ -42,7 +42,9 @@ public:
     std::string spool_dir() const { return opts_.data_dir + "/spool"; }
     void frame_ready(const std::string& job_id, int frame) { merger_->enqueue(job_id, frame); }
     // Time spent in RPC handlers and merging, for the farm-overhead benchmark (/metrics).
-    std::atomic<uint64_t> rpc_micros{0}, rpc_count{0};
+    // Submissions (once per job: validation loads the scene) are counted apart from the per-task
+    // RPCs (lease, heartbeat, complete, fail).
+    std::atomic<uint64_t> rpc_micros{0}, rpc_count{0}, submit_micros{0};
 
 private:
     CoordinatorOptions opts_;
@@ -63,11 +65,12 @@ std::unique_ptr<grpc::Service> make_asset_service(Coordinator& c);
 // Times an RPC handler into Coordinator::rpc_micros.
 class RpcTimer {
 public:
-    explicit RpcTimer(Coordinator& c);
+    explicit RpcTimer(Coordinator& c, std::atomic<uint64_t>* into = nullptr);
     ~RpcTimer();
 
 private:
     Coordinator& c_;
+    std::atomic<uint64_t>* into_;
     std::chrono::steady_clock::time_point start_;
 };
 

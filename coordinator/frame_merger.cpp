@@ -70,6 +70,7 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
     scene->shadow_layers.disabled_layers = c_.store().frame_disabled_layers(job_id, frame);
     scene->update_layer_layout();
     FrameBuffer fb = make_frame_buffer(*scene);
+    const auto loaded = std::chrono::steady_clock::now();
     const std::vector<std::string> spool = c_.store().frame_spool(job_id, frame);
     uint64_t bytes = 0;
     double render_seconds = 0;
@@ -85,6 +86,7 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
         render_seconds += tile.stats.seconds;
         bytes += data.size();
     }
+    const auto added = std::chrono::steady_clock::now();
     const std::string rel = c_.store().frame_output(job_id, frame);
     const std::filesystem::path out = std::filesystem::path(c_.options().output_root) / rel;
     std::filesystem::create_directories(out.parent_path());
@@ -92,7 +94,16 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
                           {{"umbra/scene", job->scene}, {"umbra/job", job_id}});
     c_.store().frame_written(job_id, frame);
     for (const std::string& path : spool) std::remove(path.c_str());
+    const auto micros = [](auto a, auto b) {
+        return uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(b - a).count());
+    };
+    const auto written = std::chrono::steady_clock::now();
+    load_micros += micros(start, loaded);
+    add_micros += micros(loaded, added);
+    write_micros += micros(added, written);
     frames_merged++;
+    tiles_merged += spool.size();
+    tile_render_micros += uint64_t(render_seconds * 1e6);
     bytes_merged += bytes;
     merge_micros += uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(
                                  std::chrono::steady_clock::now() - start)

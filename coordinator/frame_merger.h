@@ -21,6 +21,9 @@ public:
     ~FrameMerger();
     void enqueue(const std::string& job_id, int frame);
     std::atomic<uint64_t> frames_merged{0}, merge_micros{0}, bytes_merged{0};
+    std::atomic<uint64_t> tiles_merged{0}, tile_render_micros{0}; // workers' render time
+    // merge_micros split: building the frame's scene, reading + adding tiles, writing the EXR.
+    std::atomic<uint64_t> load_micros{0}, add_micros{0}, write_micros{0};
 
 private:
     void run();

@@ -30,7 +30,7 @@ public:
 
     Status SubmitJob(ServerContext*, const v1::SubmitJobRequest* req,
                      v1::SubmitJobResponse* resp) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_, &c_.submit_micros);
         try {
             return submit(*req, resp);
         } catch (const std::exception& e) {
@@ -102,13 +102,15 @@ public:
             }
             return Status::OK;
         }
-        return Status(StatusCode::NOT_FOUND, "job '" + req->job_id() + "' has no frame " +
-                                                 std::to_string(req->frame()));
+        return Status(StatusCode::NOT_FOUND,
+                      "job '" + req->job_id() + "' has no frame " + std::to_string(req->frame()));
     }
 
 private:
     Status submit(const v1::SubmitJobRequest& req, v1::SubmitJobResponse* resp) {
-        const auto bad = [](const std::string& m) { return Status(StatusCode::INVALID_ARGUMENT, m); };
+        const auto bad = [](const std::string& m) {
+            return Status(StatusCode::INVALID_ARGUMENT, m);
+        };
         JobSpec spec = wire::from_proto(req.spec());
         // Output paths live under the output root, whatever the client wrote.
         if (const std::string p = asset_name_problem(spec.output); !p.empty())
@@ -131,9 +133,9 @@ private:
                     return bad("asset " + a.name() + ": '" + a.sha256() +
                                "' is not a SHA-256 in lowercase hex");
                 if (!c_.store().has_blob(a.sha256()) || !fs::exists(c_.blob_path(a.sha256())))
-                    return Status(StatusCode::FAILED_PRECONDITION,
-                                  "asset " + a.name() + " (" + a.sha256() +
-                                      ") has not been uploaded");
+                    return Status(StatusCode::FAILED_PRECONDITION, "asset " + a.name() + " (" +
+                                                                       a.sha256() +
+                                                                       ") has not been uploaded");
                 has_scene |= a.name() == req.scene();
                 job.assets.push_back(a);
             }
@@ -160,7 +162,8 @@ private:
             frames.push_back(std::move(nf));
         }
         v1::JobSpec stored = wire::to_proto(spec); // frames resolved
-        resp->set_job_id(c_.store().create_job(stored, job.scene, job.shared_root, job.assets, frames));
+        resp->set_job_id(
+            c_.store().create_job(stored, job.scene, job.shared_root, job.assets, frames));
         std::fprintf(stderr, "umbra-coordinator: job %s: %s, frames %d-%d, %zu tasks per frame\n",
                      resp->job_id().c_str(), job.scene.c_str(), spec.first_frame, spec.last_frame,
                      tasks.size());

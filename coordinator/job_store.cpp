@@ -76,7 +76,9 @@ bool terminal(int s) {
 
 } // namespace
 
-JobStore::JobStore(const std::string& path) : db_(path) { db_.exec(kSchema); }
+JobStore::JobStore(const std::string& path) : db_(path) {
+    db_.exec(kSchema);
+}
 
 void JobStore::changed() {
     ++change_;
@@ -268,7 +270,10 @@ std::optional<Lease> JobStore::lease_task(const std::string& worker_id, double l
     std::lock_guard<std::mutex> l(mu_);
     Transaction tx(db_);
     const double now = unix_now();
-    db_.prepare("UPDATE workers SET last_seen = ? WHERE id = ?").bind(1, now).bind(2, worker_id).run();
+    db_.prepare("UPDATE workers SET last_seen = ? WHERE id = ?")
+        .bind(1, now)
+        .bind(2, worker_id)
+        .run();
     // Priority first, then submission order; within a job, canonical task order.
     auto r = db_.prepare(
         "SELECT t.id, t.job_id, t.frame, t.x0, t.y0, t.x1, t.y1, t.s0, t.s1 FROM tasks t "
@@ -284,7 +289,8 @@ std::optional<Lease> JobStore::lease_task(const std::string& worker_id, double l
     lease.task = {int(r.i64(2)), int(r.i64(3)), int(r.i64(4)), int(r.i64(5)),
                   int(r.i64(6)), int(r.i64(7)), int(r.i64(8))};
     lease.lease_id = random_hex(8);
-    db_.prepare("UPDATE tasks SET state = 1, worker_id = ?, lease_id = ?, deadline = ? WHERE id = ?")
+    db_.prepare(
+           "UPDATE tasks SET state = 1, worker_id = ?, lease_id = ?, deadline = ? WHERE id = ?")
         .bind(1, worker_id)
         .bind(2, lease.lease_id)
         .bind(3, now + lease_seconds)
@@ -298,7 +304,8 @@ std::optional<Lease> JobStore::lease_task(const std::string& worker_id, double l
         lease.scene = j.text(1);
         lease.shared_root = j.text(2);
     }
-    auto a = db_.prepare("SELECT name, sha256, size FROM job_assets WHERE job_id = ? ORDER BY name");
+    auto a =
+        db_.prepare("SELECT name, sha256, size FROM job_assets WHERE job_id = ? ORDER BY name");
     a.bind(1, lease.job_id);
     while (a.step()) {
         v1::Asset asset;
@@ -316,7 +323,10 @@ bool JobStore::heartbeat(const std::string& worker_id, int64_t task_id, const st
                          double lease_seconds) {
     std::lock_guard<std::mutex> l(mu_);
     const double now = unix_now();
-    db_.prepare("UPDATE workers SET last_seen = ? WHERE id = ?").bind(1, now).bind(2, worker_id).run();
+    db_.prepare("UPDATE workers SET last_seen = ? WHERE id = ?")
+        .bind(1, now)
+        .bind(2, worker_id)
+        .run();
     if (task_id == 0) return true;
     db_.prepare("UPDATE tasks SET deadline = ? WHERE id = ? AND lease_id = ? AND state = 1")
         .bind(1, now + lease_seconds)
@@ -331,9 +341,9 @@ std::optional<std::pair<std::string, TileTask>> JobStore::task_info(int64_t task
     auto r = db_.prepare("SELECT job_id, frame, x0, y0, x1, y1, s0, s1 FROM tasks WHERE id = ?");
     r.bind(1, task_id);
     if (!r.step()) return std::nullopt;
-    return std::make_pair(r.text(0), TileTask{int(r.i64(1)), int(r.i64(2)), int(r.i64(3)),
-                                              int(r.i64(4)), int(r.i64(5)), int(r.i64(6)),
-                                              int(r.i64(7))});
+    return std::make_pair(r.text(0),
+                          TileTask{int(r.i64(1)), int(r.i64(2)), int(r.i64(3)), int(r.i64(4)),
+                                   int(r.i64(5)), int(r.i64(6)), int(r.i64(7))});
 }
 
 CompleteOutcome JobStore::complete_task(int64_t task_id, const std::string& lease_id,
@@ -358,14 +368,17 @@ CompleteOutcome JobStore::complete_task(int64_t task_id, const std::string& leas
         .bind(1, spool_path)
         .bind(2, task_id)
         .run();
-    db_.prepare("UPDATE workers SET tasks_done = tasks_done + 1 WHERE id = ?").bind(1, worker).run();
+    db_.prepare("UPDATE workers SET tasks_done = tasks_done + 1 WHERE id = ?")
+        .bind(1, worker)
+        .run();
     db_.prepare("UPDATE frames SET tasks_done = tasks_done + 1, disabled_layers = ? "
                 "WHERE job_id = ? AND frame = ?")
         .bind(1, join_masks(disabled_layers))
         .bind(2, job_id)
         .bind(3, int64_t(frame))
         .run();
-    auto f = db_.prepare("SELECT tasks_total, tasks_done FROM frames WHERE job_id = ? AND frame = ?");
+    auto f =
+        db_.prepare("SELECT tasks_total, tasks_done FROM frames WHERE job_id = ? AND frame = ?");
     f.bind(1, job_id).bind(2, int64_t(frame));
     if (f.step()) out.frame_ready = f.i64(0) == f.i64(1);
     tx.commit();
@@ -421,9 +434,10 @@ int JobStore::requeue_expired() {
 
 std::vector<FrameRef> JobStore::frames_to_merge() {
     std::lock_guard<std::mutex> l(mu_);
-    auto r = db_.prepare("SELECT f.job_id, f.frame FROM frames f JOIN jobs j ON j.id = f.job_id "
-                         "WHERE f.written = 0 AND f.tasks_done = f.tasks_total AND j.state IN (1, 2) "
-                         "ORDER BY j.seq, f.frame");
+    auto r =
+        db_.prepare("SELECT f.job_id, f.frame FROM frames f JOIN jobs j ON j.id = f.job_id "
+                    "WHERE f.written = 0 AND f.tasks_done = f.tasks_total AND j.state IN (1, 2) "
+                    "ORDER BY j.seq, f.frame");
     std::vector<FrameRef> out;
     while (r.step()) out.push_back({r.text(0), int(r.i64(1))});
     return out;

@@ -19,7 +19,7 @@ enum class TaskState : int { Queued = 0, Leased = 1, Done = 2, Dropped = 3 };
 
 struct NewFrame {
     int frame;
-    std::string output; // relative to the output root
+    std::string output;          // relative to the output root
     std::vector<TileTask> tasks; // canonical order
 };
 

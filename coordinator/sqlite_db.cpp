@@ -6,7 +6,9 @@ Statement::Statement(sqlite3* db, const char* sql) : db_(db), sql_(sql) {
     if (sqlite3_prepare_v2(db, sql, -1, &st_, nullptr) != SQLITE_OK)
         throw DbError(std::string("sqlite: ") + sqlite3_errmsg(db) + " in: " + sql_);
 }
-Statement::~Statement() { sqlite3_finalize(st_); }
+Statement::~Statement() {
+    sqlite3_finalize(st_);
+}
 
 Statement& Statement::bind(int i, int64_t v) {
     sqlite3_bind_int64(st_, i, v);
@@ -39,14 +41,20 @@ void Statement::reset() {
     sqlite3_reset(st_);
     sqlite3_clear_bindings(st_);
 }
-int64_t Statement::i64(int c) const { return sqlite3_column_int64(st_, c); }
-double Statement::f64(int c) const { return sqlite3_column_double(st_, c); }
+int64_t Statement::i64(int c) const {
+    return sqlite3_column_int64(st_, c);
+}
+double Statement::f64(int c) const {
+    return sqlite3_column_double(st_, c);
+}
 std::string Statement::text(int c) const {
     const void* p = sqlite3_column_blob(st_, c);
     const int n = sqlite3_column_bytes(st_, c);
     return p ? std::string(static_cast<const char*>(p), size_t(n)) : std::string();
 }
-bool Statement::is_null(int c) const { return sqlite3_column_type(st_, c) == SQLITE_NULL; }
+bool Statement::is_null(int c) const {
+    return sqlite3_column_type(st_, c) == SQLITE_NULL;
+}
 
 Database::Database(const std::string& path) {
     if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
@@ -62,7 +70,9 @@ Database::Database(const std::string& path) {
     exec("PRAGMA synchronous=NORMAL");
     exec("PRAGMA foreign_keys=ON");
 }
-Database::~Database() { sqlite3_close(db_); }
+Database::~Database() {
+    sqlite3_close(db_);
+}
 
 void Database::exec(const char* sql) {
     char* err = nullptr;

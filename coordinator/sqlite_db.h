@@ -22,8 +22,8 @@ public:
     Statement& bind(int i, double v);
     Statement& bind(int i, const std::string& v);
     Statement& bind_blob(int i, const std::string& bytes);
-    bool step(); // true: a row is ready
-    void run();  // steps to the end
+    bool step();  // true: a row is ready
+    void run();   // steps to the end
     void reset(); // ready to bind and run again
     int64_t i64(int col) const;
     double f64(int col) const;

@@ -29,8 +29,8 @@ public:
     Status Register(ServerContext*, const v1::RegisterRequest* req,
                     v1::RegisterResponse* resp) override {
         RpcTimer timer(c_);
-        resp->set_worker_id(
-            c_.store().register_worker(req->name(), req->cores(), req->memory_bytes(), req->version()));
+        resp->set_worker_id(c_.store().register_worker(req->name(), req->cores(),
+                                                       req->memory_bytes(), req->version()));
         resp->set_heartbeat_seconds(std::max(1, int(c_.options().lease_seconds / 4)));
         std::fprintf(stderr, "umbra-coordinator: worker %s registered as %s (%d cores, %s)\n",
                      req->name().c_str(), resp->worker_id().c_str(), req->cores(),
@@ -115,16 +115,18 @@ public:
         std::error_code ec;
         std::filesystem::rename(incoming, final_path, ec);
         if (ec) return Status(StatusCode::INTERNAL, final_path + ": " + ec.message());
-        const std::vector<uint32_t> disabled(h.disabled_layers().begin(), h.disabled_layers().end());
-        const CompleteOutcome o = c_.store().complete_task(h.task_id(), h.lease_id(), final_path,
-                                                           disabled);
+        const std::vector<uint32_t> disabled(h.disabled_layers().begin(),
+                                             h.disabled_layers().end());
+        const CompleteOutcome o =
+            c_.store().complete_task(h.task_id(), h.lease_id(), final_path, disabled);
         resp->set_accepted(o.accepted);
         if (!o.accepted) std::remove(final_path.c_str()); // a duplicate: harmless, dropped
         if (o.frame_ready) c_.frame_ready(info->first, want.frame);
         return Status::OK;
     }
 
-    Status FailTask(ServerContext*, const v1::FailTaskRequest* req, v1::FailTaskResponse*) override {
+    Status FailTask(ServerContext*, const v1::FailTaskRequest* req,
+                    v1::FailTaskResponse*) override {
         RpcTimer timer(c_);
         c_.store().fail_task(req->task_id(), req->lease_id(), req->worker_id(), req->error(),
                              req->released(), c_.options().max_attempts);

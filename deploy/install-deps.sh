@@ -25,6 +25,7 @@ PACKAGES=(
   libcpp-httplib-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
+  bc curl                  # bench/run_farm_bench.sh
   openimageio-tools        # iinfo: the tests check that layered EXRs open in OpenImageIO
 )
 

@@ -39,8 +39,8 @@ public:
     int stop(double seconds = 10) {
         if (pid_ <= 0) return status_;
         ::kill(pid_, SIGTERM);
-        const auto until = std::chrono::steady_clock::now() +
-                           std::chrono::milliseconds(int64_t(seconds * 1000));
+        const auto until =
+            std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000));
         int st = 0;
         while (std::chrono::steady_clock::now() < until) {
             if (::waitpid(pid_, &st, WNOHANG) == pid_) {
@@ -89,9 +89,9 @@ void expect_identical_exr(const std::string& a, const std::string& b) {
 TEST(FarmIntegration, ManholeSequenceOnTwoWorkersIsBitIdenticalToLocal) {
     const std::string dir = make_temp_dir("farm_it");
     const std::string scene = std::string(UMBRA_SOURCE_DIR) + "/scenes/manhole/scene.json";
-    Process coordinator({UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file",
-                         dir + "/port", "--data", dir + "/data", "--output-root", dir + "/out",
-                         "--lease-seconds", "10"},
+    Process coordinator({UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file", dir + "/port",
+                         "--data", dir + "/data", "--output-root", dir + "/out", "--lease-seconds",
+                         "10"},
                         dir + "/coordinator.log");
     const std::string port = wait_for_file(dir + "/port", 20);
     ASSERT_FALSE(port.empty()) << "the coordinator did not start; see " << dir;
@@ -110,9 +110,7 @@ TEST(FarmIntegration, ManholeSequenceOnTwoWorkersIsBitIdenticalToLocal) {
     submit_cmd += UMBRA_CLI;
     submit_cmd += " submit " + scene + " --coordinator " + target + common +
                   "-o seq/manhole.####.exr --wait 2>" + dir + "/submit.err)";
-    ASSERT_EQ(run_command(submit_cmd, &out),
-              0)
-        << out;
+    ASSERT_EQ(run_command(submit_cmd, &out), 0) << out;
     // The job id is the first line of standard output; the progress ran to the end.
     EXPECT_EQ(out.rfind("job-", 0), 0u) << out;
     const std::string job = out.substr(0, out.find('\n'));
@@ -127,16 +125,15 @@ TEST(FarmIntegration, ManholeSequenceOnTwoWorkersIsBitIdenticalToLocal) {
               0)
         << out;
     for (const char* f : {"0001", "0002", "0003"})
-        expect_identical_exr(dir + "/out/seq/manhole." + f + ".exr",
-                             dir + "/local." + f + ".exr");
+        expect_identical_exr(dir + "/out/seq/manhole." + f + ".exr", dir + "/local." + f + ".exr");
     // The layered frames hold the smoke's shadow layer and the shadow-ratio AOV.
     const auto parts = read_exr(dir + "/out/seq/manhole.0002.exr");
     ASSERT_GE(parts.size(), 3u);
     EXPECT_EQ(parts[1].name, "shadow_smoke");
 
-    ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " status " + job + " --coordinator " + target,
-                          &out),
-              0);
+    ASSERT_EQ(
+        run_command(std::string(UMBRA_CLI) + " status " + job + " --coordinator " + target, &out),
+        0);
     EXPECT_NE(out.find("done"), std::string::npos) << out;
 
     // fetch: the same bytes as the coordinator's output.

@@ -117,7 +117,8 @@ TEST_F(FarmFixture, AnAssetIsUploadedOnceForTwoJobs) {
     EXPECT_EQ(std::distance(std::filesystem::recursive_directory_iterator(dir + "/data/blobs"),
                             std::filesystem::recursive_directory_iterator()) -
                   2 /* two shard folders */,
-              2) << "two blobs: the asset and the scene";
+              2)
+        << "two blobs: the asset and the scene";
 }
 
 TEST_F(FarmFixture, AWrongHashIsRefused) {
@@ -160,19 +161,22 @@ TEST_F(FarmFixture, BadSubmissionsAreRefusedBeforeQueuing) {
 
 // Ten casters: 1023 layers. The tile below touches every layer at every pixel.
 std::string ten_casters() {
-    std::string objs = R"({"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse"},
+    std::string objs =
+        R"({"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse"},
                "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]})";
     std::string names;
     for (int i = 0; i < 10; ++i) {
         objs += ", {\"name\": \"b" + std::to_string(i) +
                 "\", \"shape\": {\"type\": \"sphere\", \"radius\": 0.08, \"center\": [" +
-                std::to_string(-0.9 + 0.2 * i) + ", 0.3, 0]}, \"material\": {\"type\": \"diffuse\"}}";
+                std::to_string(-0.9 + 0.2 * i) +
+                ", 0.3, 0]}, \"material\": {\"type\": \"diffuse\"}}";
         names += std::string(i ? "," : "") + "\"b" + std::to_string(i) + "\"";
     }
     return R"({"render": {"resolution": [32, 32], "spp": 1},
       "camera": {"eye": [0, 2, 3], "target": [0, 0, 0]}, "objects": [)" +
            objs + R"(], "lights": [{"type": "point", "position": [0, 2, 0], "intensity": 3}],
-      "shadow_layers": {"casters": [)" + names + "]}}";
+      "shadow_layers": {"casters": [)" +
+           names + "]}}";
 }
 
 TEST_F(FarmFixture, A1023LayerTileCrossesTheWireAndIsMerged) {

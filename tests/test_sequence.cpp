@@ -2,9 +2,9 @@
 // the farm: canonical tasks, sample splits, multi-threaded tiles.
 #include <gtest/gtest.h>
 
+#include "core/io/exr_io.h"
 #include "core/job/job_spec.h"
 #include "core/job/local_job.h"
-#include "core/io/exr_io.h"
 #include "core/render/render_tile.h"
 #include "core/scene/scene_assets.h"
 #include "core/scene/sequence.h"
@@ -44,8 +44,9 @@ void expect_refused(const std::string& text, const std::string& needle) {
 }
 
 TEST(Sequence, BadKeyframesAreRefusedWithTheirPath) {
-    expect_refused(R"({"a": {"keyframes": [{"frame": 1, "value": [1, 2]}, {"frame": 2, "value": [1]}]}})",
-                   "keyframes[1].value: keyframe values differ in length");
+    expect_refused(
+        R"({"a": {"keyframes": [{"frame": 1, "value": [1, 2]}, {"frame": 2, "value": [1]}]}})",
+        "keyframes[1].value: keyframe values differ in length");
     expect_refused(R"({"a": {"keyframes": [{"frame": 3, "value": 1}, {"frame": 2, "value": 2}]}})",
                    "a.keyframes[1].frame: keyframes must be in increasing frame order");
     expect_refused(R"({"a": {"keyframes": []}})", "a.keyframes: expected a non-empty array");
@@ -125,8 +126,7 @@ TEST(JobPath, ParallelTileIsBitIdenticalToOneThread) {
         EXPECT_EQ(a.layers[i].layer, b.layers[i].layer);
         for (int c = 0; c < 3; ++c) EXPECT_EQ(a.layers[i].rgb[c], b.layers[i].rgb[c]);
     }
-    std::atomic<bool> cancel{true};
-    EXPECT_THROW(render_tile_parallel(*scene, t, 2, &cancel), RenderCancelled);
+    EXPECT_THROW(render_tile_parallel(*scene, t, 2, [] { return true; }), RenderCancelled);
 }
 
 TEST(JobPath, SampleSplitsCoverEverySampleOnce) {

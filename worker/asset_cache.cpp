@@ -32,8 +32,7 @@ std::string AssetCache::ensure(const std::string& sha, uint64_t size, const Fetc
         return p;
     }
     wire::VerifiedFileWriter out(p);
-    const std::string err =
-        fetch(sha, [&](const void* d, size_t n) { return out.write(d, n); });
+    const std::string err = fetch(sha, [&](const void* d, size_t n) { return out.write(d, n); });
     if (!err.empty()) throw std::runtime_error("fetching asset " + sha + ": " + err);
     if (!out.commit(sha, int64_t(size)))
         throw std::runtime_error("fetching asset " + sha + ": " + out.error());

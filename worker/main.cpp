@@ -6,7 +6,9 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
+void on_signal(int) {
+    g_stop = true;
+}
 } // namespace
 
 int main(int argc, char** argv) {
@@ -17,7 +19,8 @@ int main(int argc, char** argv) {
     app.add_option("--threads", o.threads, "Render threads (default: all cores)")
         ->check(CLI::Range(1, 4096));
     app.add_option("--cache", o.cache_dir, "Local asset cache folder");
-    app.add_option("--cache-size", cache_gb, "Asset cache bound in GB")->check(CLI::Range(0.0, 1e6));
+    app.add_option("--cache-size", cache_gb, "Asset cache bound in GB")
+        ->check(CLI::Range(0.0, 1e6));
     app.add_option("--name", o.name, "Worker name shown by the coordinator (default host:pid)");
     app.add_option("--max-tasks", o.max_tasks, "Exit after this many tasks (0: never)")
         ->check(CLI::NonNegativeNumber);

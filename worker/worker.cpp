@@ -49,7 +49,8 @@ public:
         : o_(o), stop_(stop), channel_(wire::make_channel(o.coordinator)),
           workers_(v1::WorkerService::NewStub(channel_)),
           assets_(v1::AssetService::NewStub(channel_)), cache_(o.cache_dir, o.cache_bytes) {
-        threads_ = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+        threads_ =
+            o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
     }
 
     int run() {
@@ -84,7 +85,8 @@ public:
 private:
     void sleep_for(double seconds) {
         const auto until = Clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000));
-        while (!stop_ && Clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        while (!stop_ && Clock::now() < until)
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
 
     bool register_self() {
@@ -117,7 +119,8 @@ private:
         return false;
     }
 
-    std::string fetch_blob(const std::string& sha, const std::function<bool(const void*, size_t)>& sink) {
+    std::string fetch_blob(const std::string& sha,
+                           const std::function<bool(const void*, size_t)>& sink) {
         grpc::ClientContext ctx;
         v1::FetchBlobRequest req;
         req.set_sha256(sha);
@@ -150,9 +153,9 @@ private:
             std::set<std::string> pinned;
             std::map<std::string, std::string> local;
             const auto need = [&](const v1::Asset& a) {
-                local[a.name()] = cache_.ensure(a.sha256(), a.size(), [this](auto& sha, auto& sink) {
-                    return fetch_blob(sha, sink);
-                });
+                local[a.name()] =
+                    cache_.ensure(a.sha256(), a.size(),
+                                  [this](auto& sha, auto& sink) { return fetch_blob(sha, sink); });
                 pinned.insert(a.sha256());
             };
             const std::set<std::string> wanted = frame_asset_names(lease, frame);
@@ -179,9 +182,9 @@ private:
         if (!scene_asset) throw std::runtime_error("the job's scene is not among its assets");
         std::map<std::string, std::string> all;
         for (const v1::Asset& a : lease.assets()) all[a.name()] = "";
-        const std::string scene_path = cache_.ensure(
-            scene_asset->sha256(), scene_asset->size(),
-            [this](auto& sha, auto& sink) { return fetch_blob(sha, sink); });
+        const std::string scene_path =
+            cache_.ensure(scene_asset->sha256(), scene_asset->size(),
+                          [this](auto& sha, auto& sink) { return fetch_blob(sha, sink); });
         for (const SceneAsset& a :
              list_scene_assets(scene_path, frame, frame, true, &all, lease.scene()))
             names.insert(a.name);
@@ -196,7 +199,8 @@ private:
         // Heartbeats keep the lease while the tile renders; a refused one cancels the render.
         std::thread heartbeat([&] {
             std::unique_lock<std::mutex> l(mu);
-            while (!cv.wait_for(l, std::chrono::seconds(heartbeat_seconds_), [&] { return finished; })) {
+            while (!cv.wait_for(l, std::chrono::seconds(heartbeat_seconds_),
+                                [&] { return finished; })) {
                 l.unlock();
                 v1::HeartbeatRequest req;
                 req.set_worker_id(id_);
@@ -214,30 +218,9 @@ private:
         try {
             Scene& scene = frame_scene(lease);
             const TileTask task = wire::from_proto(lease.task());
-            std::atomic<bool>* flag = &cancel;
-            // SIGTERM also stops the render; the lease is then handed back.
-            std::thread watch([&] {
-                while (!finished && !cancel) {
-                    if (stop_) cancel = true;
-                    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-                }
-            });
-            TileResult tile;
-            try {
-                tile = render_tile_parallel(scene, task, threads_, flag);
-            } catch (...) {
-                {
-                    std::lock_guard<std::mutex> l(mu);
-                    finished = true;
-                }
-                watch.join();
-                throw;
-            }
-            {
-                std::lock_guard<std::mutex> l(mu);
-                finished = true;
-            }
-            watch.join();
+            // A revoked lease (heartbeat) or SIGTERM stops the render between rows.
+            const TileResult tile = render_tile_parallel(
+                scene, task, threads_, [&] { return cancel.load() || stop_.load(); });
             upload(lease, scene, tile);
         } catch (const RenderCancelled&) {
             released = stop_;

@@ -49,10 +49,9 @@ void resolve_job_spec(JobSpec& spec, const FrameRange& range) {
         throw std::invalid_argument("resolution: expected WxH with 1 <= W, H <= 16384");
     if (spec.output.empty()) throw std::invalid_argument("output: no output path given");
     if (spec.last_frame > spec.first_frame && !has_frame_pattern(spec.output))
-        throw std::invalid_argument("output: '" + spec.output +
-                                    "' has no #### for the frame number, but the job renders " +
-                                    std::to_string(spec.last_frame - spec.first_frame + 1) +
-                                    " frames");
+        throw std::invalid_argument(
+            "output: '" + spec.output + "' has no #### for the frame number, but the job renders " +
+            std::to_string(spec.last_frame - spec.first_frame + 1) + " frames");
 }
 
 std::string frame_output_path(const std::string& pattern, int frame) {
@@ -60,9 +59,8 @@ std::string frame_output_path(const std::string& pattern, int frame) {
 }
 
 std::unique_ptr<Scene> load_job_frame(const std::string& scene_path, const JobSpec& spec, int frame,
-                                      const std::map<std::string, std::string>* assets,
-                                      int threads, bool run_bootstrap,
-                                      const std::string& display_name) {
+                                      const std::map<std::string, std::string>* assets, int threads,
+                                      bool run_bootstrap, const std::string& display_name) {
     SceneEdits edits;
     edits.override_casters = spec.override_casters;
     edits.casters = spec.casters;

@@ -22,7 +22,7 @@ struct JobSpec {
     bool override_casters = false;
     std::vector<std::string> casters;
     std::vector<std::string> remove, black; // SceneEdits: reference renders of SPEC §2.5
-    int priority = 0;   // higher first
+    int priority = 0;                       // higher first
     std::string output; // EXR path pattern, `#` runs replaced by the frame number
 };
 
@@ -39,8 +39,8 @@ std::string frame_output_path(const std::string& pattern, int frame);
 // for it, runs the bootstrap pass (`threads` threads) that disables negligible layers. Every
 // worker and the local renderer build a frame through this one function.
 std::unique_ptr<Scene> load_job_frame(const std::string& scene_path, const JobSpec& spec, int frame,
-                                      const std::map<std::string, std::string>* assets,
-                                      int threads, bool run_bootstrap = true,
+                                      const std::map<std::string, std::string>* assets, int threads,
+                                      bool run_bootstrap = true,
                                       const std::string& display_name = "");
 
 // A frame's tile tasks in their canonical order (tiles row-major, then sample ranges): results

@@ -111,7 +111,7 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
 }
 
 TileResult render_tile_parallel(const Scene& scene, const TileTask& task, int threads,
-                                const std::atomic<bool>* cancel) {
+                                const std::function<bool()>& cancelled) {
     const auto start = std::chrono::steady_clock::now();
     const int rows = task.height();
     std::vector<TileResult> bands(size_t(std::max(rows, 0)));
@@ -121,7 +121,7 @@ TileResult render_tile_parallel(const Scene& scene, const TileTask& task, int th
         tbb::parallel_for(
             0, rows,
             [&](int r) {
-                if (cancel && cancel->load(std::memory_order_relaxed)) {
+                if (stopped || (cancelled && cancelled())) {
                     stopped = true;
                     return;
                 }
@@ -153,7 +153,8 @@ TileResult render_tile_parallel(const Scene& scene, const TileTask& task, int th
         out.stats.add(b.stats);
     }
     out.layer_begin.push_back(uint32_t(out.layers.size()));
-    out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    out.stats.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
 }
 

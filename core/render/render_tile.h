@@ -1,5 +1,6 @@
 #pragma once
 #include <atomic>
+#include <functional>
 #include <stdexcept>
 
 #include "core/film/tile.h"
@@ -17,8 +18,8 @@ struct RenderCancelled : std::runtime_error {
 
 // The same tile rendered by `threads` threads (0: all cores) in row bands and stitched: the
 // result is bit-identical to render_tile(). This is how a farm worker puts all its cores on one
-// task. When `cancel` becomes true, stops between rows and throws RenderCancelled.
+// task. When `cancelled` returns true (asked between rows), stops and throws RenderCancelled.
 TileResult render_tile_parallel(const Scene& scene, const TileTask& task, int threads,
-                                const std::atomic<bool>* cancel = nullptr);
+                                const std::function<bool()>& cancelled = {});
 
 } // namespace umbra

@@ -59,7 +59,7 @@ struct SceneObject {
 };
 
 struct Scene {
-    std::string path; // the scene file, for messages
+    std::string path;  // the scene file, for messages
     int frame = 1;     // the frame this scene was built for (seeds the sampler, picks assets)
     FrameRange frames; // the scene file's `render.frames`
     RenderSettings settings;

@@ -17,10 +17,10 @@ struct SceneAsset {
 // that is absolute or leaves the scene's folder (such a scene cannot be shipped as a job).
 // With `available` (asset name -> local file, the farm's store), names are looked up there
 // instead of on disk; `display_name` names the scene in messages.
-std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int first_frame,
-                                          int last_frame, bool portable,
-                                          const std::map<std::string, std::string>* available = nullptr,
-                                          const std::string& display_name = "");
+std::vector<SceneAsset>
+list_scene_assets(const std::string& scene_path, int first_frame, int last_frame, bool portable,
+                  const std::map<std::string, std::string>* available = nullptr,
+                  const std::string& display_name = "");
 
 // "" when `name` is a relative path that stays inside its folder; otherwise the problem.
 std::string asset_name_problem(const std::string& name);

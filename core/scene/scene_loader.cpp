@@ -625,8 +625,7 @@ json parse_scene_text(const std::string& text, const std::string& name) {
 }
 
 std::unique_ptr<Scene> load_scene_from_string(const std::string& text, const std::string& name,
-                                              const std::string& base_dir,
-                                              const SceneEdits& edits,
+                                              const std::string& base_dir, const SceneEdits& edits,
                                               const LoadOptions& options) {
     const json doc = parse_scene_text(text, name);
     return Loader(name, base_dir, edits, options).load(doc);

@@ -53,7 +53,9 @@ json lerp_json(const json& a, const json& b, double t, const std::string& file,
     return a;
 }
 
-bool is_keyframed(const json& j) { return j.is_object() && j.size() == 1 && j.contains("keyframes"); }
+bool is_keyframed(const json& j) {
+    return j.is_object() && j.size() == 1 && j.contains("keyframes");
+}
 
 json resolve_at(const json& j, int frame, const std::string& file, const std::string& path) {
     if (is_keyframed(j)) {
@@ -106,8 +108,8 @@ json resolve_at(const json& j, int frame, const std::string& file, const std::st
     if (j.is_object()) {
         json out = json::object();
         for (auto it = j.begin(); it != j.end(); ++it)
-            out[it.key()] =
-                resolve_at(it.value(), frame, file, path.empty() ? it.key() : path + "." + it.key());
+            out[it.key()] = resolve_at(it.value(), frame, file,
+                                       path.empty() ? it.key() : path + "." + it.key());
         return out;
     }
     if (j.is_array()) {
@@ -121,7 +123,9 @@ json resolve_at(const json& j, int frame, const std::string& file, const std::st
 
 } // namespace
 
-bool has_frame_pattern(const std::string& s) { return s.find('#') != std::string::npos; }
+bool has_frame_pattern(const std::string& s) {
+    return s.find('#') != std::string::npos;
+}
 
 std::string expand_frame_pattern(const std::string& pattern, int frame) {
     std::string out;
