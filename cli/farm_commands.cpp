@@ -60,16 +60,6 @@ const char* state_name(v1::JobState s) {
     }
 }
 
-bool parse_resolution(const std::string& s, int* w, int* h) {
-    int a = 0, b = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
-        return false;
-    if (a < 1 || b < 1 || a > 16384 || b > 16384) return false;
-    *w = a, *h = b;
-    return true;
-}
-
 // Follows a job to its end with a progress bar; returns the final status.
 int watch_job(const std::string& target, const std::string& job_id, bool quiet) {
     auto stub = v1::JobService::NewStub(wire::make_channel(target));

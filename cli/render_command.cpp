@@ -31,16 +31,6 @@ struct RenderArgs {
     std::vector<std::string> remove, black;
 };
 
-bool parse_resolution(const std::string& s, int* w, int* h) {
-    int a = 0, b = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
-        return false;
-    if (a < 1 || b < 1 || a > 16384 || b > 16384) return false;
-    *w = a, *h = b;
-    return true;
-}
-
 std::string fmt_rate(double v) {
     char buf[32];
     if (v >= 1e9)

@@ -67,16 +67,15 @@ public:
                      grpc::ServerWriter<v1::Chunk>* writer) override {
         if (!wire::is_sha256_hex(req->sha256()))
             return Status(StatusCode::INVALID_ARGUMENT, "'" + req->sha256() + "' is not a SHA-256");
-        std::ifstream in(c_.blob_path(req->sha256()), std::ios::binary);
-        if (!in) return Status(StatusCode::NOT_FOUND, "no blob " + req->sha256());
-        std::vector<char> buf(wire::kChunkBytes);
+        const std::string path = c_.blob_path(req->sha256());
+        if (!std::filesystem::exists(path))
+            return Status(StatusCode::NOT_FOUND, "no blob " + req->sha256());
         v1::Chunk chunk;
-        while (in) {
-            in.read(buf.data(), std::streamsize(buf.size()));
-            if (in.gcount() <= 0) break;
-            chunk.set_data(buf.data(), size_t(in.gcount()));
-            if (!writer->Write(chunk)) return Status::CANCELLED;
-        }
+        if (!wire::stream_file(path, [&](const char* d, size_t n) {
+                chunk.set_data(d, n);
+                return writer->Write(chunk);
+            }))
+            return Status(StatusCode::UNAVAILABLE, "streaming blob " + req->sha256() + " failed");
         return Status::OK;
     }
 

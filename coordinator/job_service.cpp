@@ -90,16 +90,14 @@ public:
                 return Status(StatusCode::FAILED_PRECONDITION,
                               "frame " + std::to_string(f.frame()) + " is not finished");
             const fs::path path = fs::path(c_.options().output_root) / f.output();
-            std::ifstream in(path, std::ios::binary);
-            if (!in) return Status(StatusCode::NOT_FOUND, path.string() + ": cannot read");
-            std::vector<char> buf(wire::kChunkBytes);
+            if (!fs::exists(path))
+                return Status(StatusCode::NOT_FOUND, path.string() + ": missing");
             v1::Chunk chunk;
-            while (in) {
-                in.read(buf.data(), std::streamsize(buf.size()));
-                if (in.gcount() <= 0) break;
-                chunk.set_data(buf.data(), size_t(in.gcount()));
-                if (!writer->Write(chunk)) return Status::CANCELLED;
-            }
+            if (!wire::stream_file(path.string(), [&](const char* d, size_t n) {
+                    chunk.set_data(d, n);
+                    return writer->Write(chunk);
+                }))
+                return Status(StatusCode::UNAVAILABLE, path.string() + ": streaming failed");
             return Status::OK;
         }
         return Status(StatusCode::NOT_FOUND,

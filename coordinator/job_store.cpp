@@ -180,6 +180,21 @@ v1::JobStatus JobStore::status_locked(Statement& r, bool with_frames) {
     return js;
 }
 
+std::vector<v1::Asset> JobStore::assets_locked(const std::string& job_id) {
+    auto a =
+        db_.prepare("SELECT name, sha256, size FROM job_assets WHERE job_id = ? ORDER BY name");
+    a.bind(1, job_id);
+    std::vector<v1::Asset> out;
+    while (a.step()) {
+        v1::Asset asset;
+        asset.set_name(a.text(0));
+        asset.set_sha256(a.text(1));
+        asset.set_size(uint64_t(a.i64(2)));
+        out.push_back(asset);
+    }
+    return out;
+}
+
 std::optional<v1::JobStatus> JobStore::job_status(const std::string& job_id, bool with_frames) {
     std::lock_guard<std::mutex> l(mu_);
     auto r = db_.prepare(
@@ -304,16 +319,7 @@ std::optional<Lease> JobStore::lease_task(const std::string& worker_id, double l
         lease.scene = j.text(1);
         lease.shared_root = j.text(2);
     }
-    auto a =
-        db_.prepare("SELECT name, sha256, size FROM job_assets WHERE job_id = ? ORDER BY name");
-    a.bind(1, lease.job_id);
-    while (a.step()) {
-        v1::Asset asset;
-        asset.set_name(a.text(0));
-        asset.set_sha256(a.text(1));
-        asset.set_size(uint64_t(a.i64(2)));
-        lease.assets.push_back(asset);
-    }
+    lease.assets = assets_locked(lease.job_id);
     tx.commit();
     changed();
     return lease;
@@ -495,15 +501,7 @@ std::optional<Lease> JobStore::job_info(const std::string& job_id) {
     info.spec.ParseFromString(j.text(0));
     info.scene = j.text(1);
     info.shared_root = j.text(2);
-    auto a = db_.prepare("SELECT name, sha256, size FROM job_assets WHERE job_id = ?");
-    a.bind(1, job_id);
-    while (a.step()) {
-        v1::Asset asset;
-        asset.set_name(a.text(0));
-        asset.set_sha256(a.text(1));
-        asset.set_size(uint64_t(a.i64(2)));
-        info.assets.push_back(asset);
-    }
+    info.assets = assets_locked(job_id);
     return info;
 }
 

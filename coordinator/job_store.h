@@ -87,6 +87,7 @@ public:
 private:
     void changed();
     v1::JobStatus status_locked(Statement& row, bool with_frames);
+    std::vector<v1::Asset> assets_locked(const std::string& job_id);
     std::mutex mu_;
     Database db_;
     std::condition_variable cv_;

@@ -29,6 +29,16 @@ bool parse_frame_spec(const std::string& text, int* first, int* last, std::strin
     return true;
 }
 
+bool parse_resolution(const std::string& s, int* w, int* h) {
+    int a = 0, b = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
+        return false;
+    if (a < 1 || b < 1 || a > 16384 || b > 16384) return false;
+    *w = a, *h = b;
+    return true;
+}
+
 void resolve_job_spec(JobSpec& spec, const FrameRange& range) {
     if (spec.first_frame == JobSpec::kSceneFrames) spec.first_frame = range.first;
     if (spec.last_frame == JobSpec::kSceneFrames)

@@ -28,6 +28,8 @@ struct JobSpec {
 
 // "7" or "1-24" -> first, last. Returns false with `error` set otherwise.
 bool parse_frame_spec(const std::string& text, int* first, int* last, std::string* error);
+// "256x256" -> width, height (each 1..16384). Returns false otherwise.
+bool parse_resolution(const std::string& text, int* width, int* height);
 // Resolves kSceneFrames against the scene's range and checks the spec's fields; throws
 // SceneError (for a frame outside the scene's range) or std::invalid_argument with a message
 // naming the field.

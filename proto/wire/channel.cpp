@@ -1,7 +1,9 @@
 #include "proto/wire/channel.h"
 
 #include <chrono>
+#include <fstream>
 #include <grpcpp/grpcpp.h>
+#include <vector>
 
 namespace umbra::wire {
 
@@ -17,6 +19,18 @@ std::shared_ptr<grpc::Channel> make_channel(const std::string& target) {
 void configure_server(grpc::ServerBuilder& builder) {
     builder.SetMaxReceiveMessageSize(kMaxMessageBytes);
     builder.SetMaxSendMessageSize(kMaxMessageBytes);
+}
+
+bool stream_file(const std::string& path, const std::function<bool(const char*, size_t)>& write) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return false;
+    std::vector<char> buf(kChunkBytes);
+    while (in) {
+        in.read(buf.data(), std::streamsize(buf.size()));
+        if (in.gcount() <= 0) break;
+        if (!write(buf.data(), size_t(in.gcount()))) return false;
+    }
+    return !in.bad();
 }
 
 void set_deadline(grpc::ClientContext& ctx, double seconds) {

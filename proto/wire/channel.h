@@ -1,6 +1,7 @@
 #pragma once
 // What every farm program agrees on about the wire: chunk size, message limits, channels.
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -21,6 +22,9 @@ constexpr int kMaxMessageBytes = 16 << 20;
 // An insecure channel to HOST:PORT with Umbra's limits (TLS and tokens: see docs/farm.md).
 std::shared_ptr<grpc::Channel> make_channel(const std::string& target);
 void configure_server(grpc::ServerBuilder& builder);
+// Streams a file in kChunkBytes pieces through `write(data, size)`; false if the file cannot be
+// read or `write` refuses (the peer went away).
+bool stream_file(const std::string& path, const std::function<bool(const char*, size_t)>& write);
 // Sets a deadline `seconds` from now on `ctx`.
 void set_deadline(grpc::ClientContext& ctx, double seconds);
 
