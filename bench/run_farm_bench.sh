@@ -4,7 +4,8 @@
 #   (b) on the farm by 1 worker x 2 threads,
 #   (c) on the farm by 2 workers x 1 thread,
 # side by side in one run. Reports wall times, the coordinator's time per task (RPC handlers +
-# merge, from its /metrics) and that time relative to the workers' render time.
+# merge, from its /metrics, wall and CPU) and the CPU the farm adds relative to the render CPU
+# (tile seconds x threads per worker).
 # Usage: bench/run_farm_bench.sh [BUILD_DIR] [FRAMES] [SPP]
 set -euo pipefail
 BUILD=${1:-build}
@@ -16,7 +17,12 @@ WORK=$(mktemp -d /tmp/umbra-farm-bench.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null || true; wait 2>/dev/null || true' EXIT
 now() { date +%s.%N; }
 metric() { curl -s "http://127.0.0.1:$HTTP/metrics" | awk -v m="$1" '$1 == m {print $2}'; }
-phase() { curl -s "http://127.0.0.1:$HTTP/metrics" | grep "phase=\"$1\"" | awk '{print $2}'; }
+rpc() { curl -s "http://127.0.0.1:$HTTP/metrics" | awk -v m="$1" -v r="$2" \
+  'index($1, m "{rpc=\"" r "\"}") == 1 {print $2}'; }
+per_task_rpc() { # $1: umbra_rpc_seconds_total or umbra_rpc_cpu_seconds_total; lease + heartbeat + complete + fail
+  echo "$(rpc "$1" lease) + $(rpc "$1" heartbeat) + $(rpc "$1" complete) + $(rpc "$1" fail)" | bc -l; }
+cpu_phase() { curl -s "http://127.0.0.1:$HTTP/metrics" | grep "^umbra_merge_phase_cpu_seconds_total{phase=\"$1\"" | awk '{print $2}'; }
+phase() { curl -s "http://127.0.0.1:$HTTP/metrics" | grep "^umbra_merge_phase_seconds_total{phase=\"$1\"" | awk '{print $2}'; }
 
 echo "machine: $(nproc) cores, $(uname -m), $(date -u +%F)"
 echo "scene: manhole frames $FRAMES, 320x180, $SPP spp, 64px tiles"
@@ -51,7 +57,7 @@ run_farm() { # $1 label, $2 workers, $3 threads each
   s1=$(now)
   local wall rpc merge render tiles bytes
   wall=$(echo "$s1 - $s0" | bc -l)
-  rpc=$(metric umbra_rpc_seconds_total)
+  rpc=$(per_task_rpc umbra_rpc_seconds_total)
   merge=$(metric umbra_merge_seconds_total)
   render=$(metric umbra_tile_render_seconds_total)
   tiles=$(metric umbra_tiles_merged_total)
@@ -65,7 +71,19 @@ run_farm() { # $1 label, $2 workers, $3 threads each
   printf "%-23s merge: scene %.3f s, tiles %.3f s, EXR write %.3f s; farm-only overhead (rpc + merge scene + tiles) = %.2f%% of render\n" "" \
     "$scene" "$tilet" "$exr" "$(echo "100 * ($rpc + $scene + $tilet) / $render" | bc -l)"
   printf "%-23s submission (validation, once per job) %.3f s; per-task RPCs %.2f ms/task\n" "" \
-    "$(metric umbra_submit_seconds_total)" "$(echo "$rpc * 1000 / $tiles" | bc -l)"
+    "$(rpc umbra_rpc_seconds_total submit)" "$(echo "$rpc * 1000 / $tiles" | bc -l)"
+  printf "%-23s CPU per call: lease %.3f ms (%d calls), heartbeat %.3f ms (%d calls), complete %.3f ms (%d calls)\n" "" \
+    "$(echo "1000 * $(rpc umbra_rpc_cpu_seconds_total lease) / $(rpc umbra_rpc_calls_total lease)" | bc -l)" \
+    "$(rpc umbra_rpc_calls_total lease)" \
+    "$(echo "1000 * $(rpc umbra_rpc_cpu_seconds_total heartbeat) / ($(rpc umbra_rpc_calls_total heartbeat) + 0.000001)" | bc -l)" \
+    "$(rpc umbra_rpc_calls_total heartbeat)" \
+    "$(echo "1000 * $(rpc umbra_rpc_cpu_seconds_total complete) / $(rpc umbra_rpc_calls_total complete)" | bc -l)" \
+    "$(rpc umbra_rpc_calls_total complete)"
+  printf "%-23s CPU merge: scene %.3f s, tiles %.3f s\n" "" "$(cpu_phase scene)" "$(cpu_phase tiles)"
+  local cpu
+  cpu=$(echo "$(per_task_rpc umbra_rpc_cpu_seconds_total) + $(cpu_phase scene) + $(cpu_phase tiles)" | bc -l)
+  printf "%-23s CPU the farm adds (per-task RPC handlers + merge scene + tiles): %.3f s = %.2f%% of render CPU (%.2f ms/task)\n" "" \
+    "$cpu" "$(echo "100 * $cpu / ($render * $3)" | bc -l)" "$(echo "1000 * $cpu / $tiles" | bc -l)"
   printf "%-23s merge throughput %.0f MB/s of spooled tiles (%.1f MB)\n" "" \
     "$(echo "$bytes / 1000000 / $tilet" | bc -l)" "$(echo "$bytes / 1000000" | bc -l)"
   kill "${pids[@]}" "$cpid"

@@ -6,6 +6,7 @@
 
 #include "coordinator/coordinator.h"
 #include "proto/wire/channel.h"
+#include "proto/wire/receive_stream.h"
 #include "proto/wire/sha256.h"
 #include "proto/wire/verified_file.h"
 #include "umbra/v1/assets.grpc.pb.h"
@@ -25,7 +26,7 @@ public:
 
     Status HasBlobs(ServerContext*, const v1::HasBlobsRequest* req,
                     v1::HasBlobsResponse* resp) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kHasBlobs);
         for (const std::string& h : req->sha256()) {
             if (!wire::is_sha256_hex(h))
                 return Status(StatusCode::INVALID_ARGUMENT, "'" + h + "' is not a SHA-256");
@@ -48,13 +49,8 @@ public:
             return Status(StatusCode::RESOURCE_EXHAUSTED, "blob larger than 64 GiB");
         const std::string path = c_.blob_path(h.sha256());
         wire::VerifiedFileWriter out(path);
-        while (reader->Read(&msg)) {
-            if (out.size() + msg.data().size() > h.size())
-                return Status(StatusCode::INVALID_ARGUMENT, "more bytes than the header announced");
-            if (!out.write(msg.data().data(), msg.data().size()))
-                return Status(StatusCode::INTERNAL, out.error());
-        }
-        RpcTimer timer(c_);
+        if (Status s = wire::receive_chunks(*reader, msg, out, h.size()); !s.ok()) return s;
+        RpcTimer timer(c_.rpc_counters(), Rpc::kUploadBlob);
         const bool existed = std::filesystem::exists(path);
         if (!out.commit(h.sha256(), int64_t(h.size())))
             return Status(StatusCode::INVALID_ARGUMENT, out.error());

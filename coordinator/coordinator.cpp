@@ -14,15 +14,6 @@ namespace umbra::coord {
 
 namespace fs = std::filesystem;
 
-RpcTimer::RpcTimer(Coordinator& c, std::atomic<uint64_t>* into)
-    : c_(c), into_(into ? into : &c.rpc_micros), start_(std::chrono::steady_clock::now()) {}
-RpcTimer::~RpcTimer() {
-    *into_ += uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(
-                           std::chrono::steady_clock::now() - start_)
-                           .count());
-    if (into_ == &c_.rpc_micros) c_.rpc_count++;
-}
-
 struct Coordinator::Http {
     httplib::Server server;
     std::thread thread;
@@ -75,11 +66,19 @@ int Coordinator::start() {
         });
         http_->server.Get("/metrics", [this](const httplib::Request&, httplib::Response& r) {
             std::ostringstream m;
-            m << "# TYPE umbra_submit_seconds_total counter\numbra_submit_seconds_total "
-              << double(submit_micros) * 1e-6 << "\n";
-            m << "# TYPE umbra_rpc_seconds_total counter\numbra_rpc_seconds_total "
-              << double(rpc_micros) * 1e-6 << "\n# TYPE umbra_rpc_total counter\numbra_rpc_total "
-              << rpc_count << "\n# TYPE umbra_frames_merged_total counter\n"
+            m << "# TYPE umbra_rpc_seconds_total counter\n";
+            for (size_t i = 0; i < rpc_counters_.size(); ++i)
+                m << "umbra_rpc_seconds_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
+                  << double(rpc_counters_[i].micros) * 1e-6 << "\n";
+            m << "# TYPE umbra_rpc_cpu_seconds_total counter\n";
+            for (size_t i = 0; i < rpc_counters_.size(); ++i)
+                m << "umbra_rpc_cpu_seconds_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
+                  << double(rpc_counters_[i].cpu_micros) * 1e-6 << "\n";
+            m << "# TYPE umbra_rpc_calls_total counter\n";
+            for (size_t i = 0; i < rpc_counters_.size(); ++i)
+                m << "umbra_rpc_calls_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
+                  << rpc_counters_[i].calls << "\n";
+            m << "# TYPE umbra_frames_merged_total counter\n"
               << "umbra_frames_merged_total " << merger_->frames_merged
               << "\n# TYPE umbra_merge_seconds_total counter\numbra_merge_seconds_total "
               << double(merger_->merge_micros) * 1e-6
@@ -94,7 +93,14 @@ int Coordinator::start() {
               << "umbra_merge_phase_seconds_total{phase=\"tiles\"} "
               << double(merger_->add_micros) * 1e-6 << "\n"
               << "umbra_merge_phase_seconds_total{phase=\"exr\"} "
-              << double(merger_->write_micros) * 1e-6 << "\n";
+              << double(merger_->write_micros) * 1e-6 << "\n"
+              << "# TYPE umbra_merge_phase_cpu_seconds_total counter\n"
+              << "umbra_merge_phase_cpu_seconds_total{phase=\"scene\"} "
+              << double(merger_->load_cpu_micros) * 1e-6 << "\n"
+              << "umbra_merge_phase_cpu_seconds_total{phase=\"tiles\"} "
+              << double(merger_->add_cpu_micros) * 1e-6 << "\n"
+              << "umbra_merge_phase_cpu_seconds_total{phase=\"exr\"} "
+              << double(merger_->write_cpu_micros) * 1e-6 << "\n";
             r.set_content(m.str(), "text/plain; version=0.0.4");
         });
         const auto colon = opts_.http.rfind(':');

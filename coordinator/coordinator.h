@@ -8,6 +8,7 @@
 
 #include "coordinator/frame_merger.h"
 #include "coordinator/job_store.h"
+#include "coordinator/rpc_metrics.h"
 
 namespace grpc {
 class Server;
@@ -37,14 +38,13 @@ public:
     void shutdown();
 
     const CoordinatorOptions& options() const { return opts_; }
+    bool stopping() const { return stopping_; }
     JobStore& store() { return *store_; }
     std::string blob_path(const std::string& sha256) const;
     std::string spool_dir() const { return opts_.data_dir + "/spool"; }
     void frame_ready(const std::string& job_id, int frame) { merger_->enqueue(job_id, frame); }
-    // Time spent in RPC handlers and merging, for the farm-overhead benchmark (/metrics).
-    // Submissions (once per job: validation loads the scene) are counted apart from the per-task
-    // RPCs (lease, heartbeat, complete, fail).
-    std::atomic<uint64_t> rpc_micros{0}, rpc_count{0}, submit_micros{0};
+    // Time spent in each RPC's handler (/metrics, the farm-overhead benchmark).
+    RpcCounters& rpc_counters() { return rpc_counters_; }
 
 private:
     CoordinatorOptions opts_;
@@ -54,6 +54,7 @@ private:
     std::unique_ptr<grpc::Server> server_;
     std::thread sweeper_;
     std::atomic<bool> stopping_{false};
+    RpcCounters rpc_counters_;
     struct Http;
     std::unique_ptr<Http> http_;
 };
@@ -61,17 +62,5 @@ private:
 std::unique_ptr<grpc::Service> make_job_service(Coordinator& c);
 std::unique_ptr<grpc::Service> make_worker_service(Coordinator& c);
 std::unique_ptr<grpc::Service> make_asset_service(Coordinator& c);
-
-// Times an RPC handler into Coordinator::rpc_micros.
-class RpcTimer {
-public:
-    explicit RpcTimer(Coordinator& c, std::atomic<uint64_t>* into = nullptr);
-    ~RpcTimer();
-
-private:
-    Coordinator& c_;
-    std::atomic<uint64_t>* into_;
-    std::chrono::steady_clock::time_point start_;
-};
 
 } // namespace umbra::coord

@@ -8,6 +8,7 @@
 #include "coordinator/coordinator.h"
 #include "coordinator/job_paths.h"
 #include "core/film/tile_codec.h"
+#include "core/io/mapped_file.h"
 #include "core/job/frame_assembly.h"
 #include "proto/wire/spec_convert.h"
 
@@ -60,6 +61,7 @@ void FrameMerger::run() {
 
 void FrameMerger::merge(const std::string& job_id, int frame) {
     const auto start = std::chrono::steady_clock::now();
+    const uint64_t cpu_start = thread_cpu_micros();
     const std::optional<Lease> job = c_.store().job_info(job_id);
     if (!job) return;
     const JobAssets assets = job_assets(c_, *job);
@@ -71,29 +73,48 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
     scene->update_layer_layout();
     FrameBuffer fb = make_frame_buffer(*scene);
     const auto loaded = std::chrono::steady_clock::now();
-    const std::vector<std::string> spool = c_.store().frame_spool(job_id, frame);
+    const uint64_t cpu_loaded = thread_cpu_micros();
+    const std::vector<JobStore::SpooledTile> spool = c_.store().frame_spool(job_id, frame);
     uint64_t bytes = 0;
     double render_seconds = 0;
-    for (const std::string& path : spool) {
-        std::ifstream in(path, std::ios::binary);
-        std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)), {});
-        if (!in.good() && !in.eof()) throw std::runtime_error(path + ": cannot read spooled tile");
+    std::vector<int64_t> unreadable;
+    std::string first_error;
+    for (const JobStore::SpooledTile& t : spool) {
         TileResult tile;
         std::string err;
-        if (!decode_tile(data.data(), data.size(), &tile, &err))
-            throw std::runtime_error(path + ": " + err);
-        fb.merge(tile);
+        try {
+            const MappedFile data(t.path);
+            if (decode_tile(data.data(), data.size(), &tile, &err)) bytes += data.size();
+        } catch (const std::exception& e) {
+            err = e.what();
+        }
+        if (!err.empty()) {
+            unreadable.push_back(t.task_id);
+            if (first_error.empty()) first_error = t.path + ": " + err;
+            continue;
+        }
+        if (unreadable.empty()) fb.merge(tile);
         render_seconds += tile.stats.seconds;
-        bytes += data.size();
+    }
+    if (!unreadable.empty()) {
+        // Checked when they arrived, so the disk lost them: render those tiles again.
+        std::fprintf(stderr,
+                     "umbra-coordinator: job %s frame %d: %zu spooled tile%s unreadable (%s); "
+                     "re-queued\n",
+                     job_id.c_str(), frame, unreadable.size(), unreadable.size() == 1 ? "" : "s",
+                     first_error.c_str());
+        c_.store().requeue_spooled(job_id, frame, unreadable);
+        return;
     }
     const auto added = std::chrono::steady_clock::now();
+    const uint64_t cpu_added = thread_cpu_micros();
     const std::string rel = c_.store().frame_output(job_id, frame);
     const std::filesystem::path out = std::filesystem::path(c_.options().output_root) / rel;
     std::filesystem::create_directories(out.parent_path());
     write_assembled_frame(out.string(), *scene, fb, render_seconds,
                           {{"umbra/scene", job->scene}, {"umbra/job", job_id}});
     c_.store().frame_written(job_id, frame);
-    for (const std::string& path : spool) std::remove(path.c_str());
+    for (const JobStore::SpooledTile& t : spool) std::remove(t.path.c_str());
     const auto micros = [](auto a, auto b) {
         return uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(b - a).count());
     };
@@ -101,6 +122,9 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
     load_micros += micros(start, loaded);
     add_micros += micros(loaded, added);
     write_micros += micros(added, written);
+    load_cpu_micros += cpu_loaded - cpu_start;
+    add_cpu_micros += cpu_added - cpu_loaded;
+    write_cpu_micros += thread_cpu_micros() - cpu_added;
     frames_merged++;
     tiles_merged += spool.size();
     tile_render_micros += uint64_t(render_seconds * 1e6);

@@ -24,6 +24,7 @@ public:
     std::atomic<uint64_t> tiles_merged{0}, tile_render_micros{0}; // workers' render time
     // merge_micros split: building the frame's scene, reading + adding tiles, writing the EXR.
     std::atomic<uint64_t> load_micros{0}, add_micros{0}, write_micros{0};
+    std::atomic<uint64_t> load_cpu_micros{0}, add_cpu_micros{0}, write_cpu_micros{0};
 
 private:
     void run();

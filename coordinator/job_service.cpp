@@ -30,7 +30,7 @@ public:
 
     Status SubmitJob(ServerContext*, const v1::SubmitJobRequest* req,
                      v1::SubmitJobResponse* resp) override {
-        RpcTimer timer(c_, &c_.submit_micros);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kSubmit);
         try {
             return submit(*req, resp);
         } catch (const std::exception& e) {
@@ -39,7 +39,7 @@ public:
     }
 
     Status GetJob(ServerContext*, const v1::GetJobRequest* req, v1::JobStatus* resp) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kGetJob);
         auto s = c_.store().job_status(req->job_id(), true);
         if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
         *resp = *s;
@@ -48,7 +48,7 @@ public:
 
     Status ListJobs(ServerContext*, const v1::ListJobsRequest* req,
                     v1::ListJobsResponse* resp) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kListJobs);
         for (auto& j : c_.store().list_jobs(req->limit())) *resp->add_jobs() = j;
         return Status::OK;
     }
@@ -73,7 +73,7 @@ public:
 
     Status CancelJob(ServerContext*, const v1::CancelJobRequest* req,
                      v1::CancelJobResponse* resp) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kCancelJob);
         auto s = c_.store().cancel_job(req->job_id());
         if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
         resp->set_state(*s);

@@ -214,6 +214,24 @@ std::vector<v1::JobStatus> JobStore::list_jobs(int limit) {
     return out;
 }
 
+bool JobStore::end_job_locked(const std::string& job_id, v1::JobState state,
+                              const std::string& error) {
+    db_.prepare("UPDATE jobs SET state = ?, finished = ?, error = ? WHERE id = ? AND state IN "
+                "(1, 2)")
+        .bind(1, int64_t(state))
+        .bind(2, unix_now())
+        .bind(3, error)
+        .bind(4, job_id)
+        .run();
+    if (db_.changes() == 0) return false;
+    // Running leases end at their next heartbeat, which finds the task dropped.
+    db_.prepare("UPDATE tasks SET state = ?, lease_id = '' WHERE job_id = ? AND state IN (0, 1)")
+        .bind(1, int64_t(TaskState::Dropped))
+        .bind(2, job_id)
+        .run();
+    return true;
+}
+
 std::optional<v1::JobState> JobStore::cancel_job(const std::string& job_id) {
     std::lock_guard<std::mutex> l(mu_);
     Transaction tx(db_);
@@ -222,16 +240,7 @@ std::optional<v1::JobState> JobStore::cancel_job(const std::string& job_id) {
     if (!r.step()) return std::nullopt;
     const int state = int(r.i64(0));
     if (terminal(state)) return v1::JobState(state);
-    db_.prepare("UPDATE jobs SET state = ?, finished = ? WHERE id = ?")
-        .bind(1, int64_t(v1::JOB_CANCELLED))
-        .bind(2, unix_now())
-        .bind(3, job_id)
-        .run();
-    // Running leases end at their next heartbeat, which finds the task dropped.
-    db_.prepare("UPDATE tasks SET state = ?, lease_id = '' WHERE job_id = ? AND state IN (0, 1)")
-        .bind(1, int64_t(TaskState::Dropped))
-        .bind(2, job_id)
-        .run();
+    end_job_locked(job_id, v1::JOB_CANCELLED, "");
     tx.commit();
     changed();
     return v1::JOB_CANCELLED;
@@ -240,17 +249,7 @@ std::optional<v1::JobState> JobStore::cancel_job(const std::string& job_id) {
 void JobStore::fail_job(const std::string& job_id, const std::string& error) {
     std::lock_guard<std::mutex> l(mu_);
     Transaction tx(db_);
-    db_.prepare("UPDATE jobs SET state = ?, finished = ?, error = ? WHERE id = ? AND state IN "
-                "(1, 2)")
-        .bind(1, int64_t(v1::JOB_FAILED))
-        .bind(2, unix_now())
-        .bind(3, error)
-        .bind(4, job_id)
-        .run();
-    db_.prepare("UPDATE tasks SET state = ?, lease_id = '' WHERE job_id = ? AND state IN (0, 1)")
-        .bind(1, int64_t(TaskState::Dropped))
-        .bind(2, job_id)
-        .run();
+    end_job_locked(job_id, v1::JOB_FAILED, error);
     tx.commit();
     changed();
 }
@@ -395,36 +394,35 @@ CompleteOutcome JobStore::complete_task(int64_t task_id, const std::string& leas
 
 void JobStore::fail_task(int64_t task_id, const std::string& lease_id, const std::string& worker_id,
                          const std::string& error, bool released, int max_attempts) {
-    std::string fail_job_id, fail_msg;
-    {
-        std::lock_guard<std::mutex> l(mu_);
-        Transaction tx(db_);
-        auto r = db_.prepare("SELECT state, attempts, job_id, frame, x0, y0 FROM tasks "
-                             "WHERE id = ? AND lease_id = ?");
-        r.bind(1, task_id).bind(2, lease_id);
-        if (!r.step() || r.i64(0) != int64_t(TaskState::Leased)) return;
-        const int attempts = int(r.i64(1)) + (released ? 0 : 1);
-        db_.prepare("UPDATE tasks SET state = 0, lease_id = '', worker_id = '', attempts = ?, "
-                    "error = ? WHERE id = ?")
-            .bind(1, int64_t(attempts))
-            .bind(2, error)
-            .bind(3, task_id)
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    auto r = db_.prepare("SELECT state, attempts, job_id, frame, x0, y0 FROM tasks "
+                         "WHERE id = ? AND lease_id = ?");
+    r.bind(1, task_id).bind(2, lease_id);
+    if (!r.step() || r.i64(0) != int64_t(TaskState::Leased)) return;
+    const int attempts = int(r.i64(1)) + (released ? 0 : 1);
+    const std::string job_id = r.text(2);
+    const std::string where = "task " + std::to_string(task_id) + " (frame " +
+                              std::to_string(r.i64(3)) + ", tile at " + std::to_string(r.i64(4)) +
+                              "," + std::to_string(r.i64(5)) + ")";
+    r.reset();
+    db_.prepare("UPDATE tasks SET state = 0, lease_id = '', worker_id = '', attempts = ?, "
+                "error = ? WHERE id = ?")
+        .bind(1, int64_t(attempts))
+        .bind(2, error)
+        .bind(3, task_id)
+        .run();
+    if (!released)
+        db_.prepare("UPDATE workers SET failures = failures + 1 WHERE id = ?")
+            .bind(1, worker_id)
             .run();
-        if (!released)
-            db_.prepare("UPDATE workers SET failures = failures + 1 WHERE id = ?")
-                .bind(1, worker_id)
-                .run();
-        if (!released && attempts >= max_attempts) {
-            fail_job_id = r.text(2);
-            fail_msg = "task " + std::to_string(task_id) + " (frame " + std::to_string(r.i64(3)) +
-                       ", tile at " + std::to_string(r.i64(4)) + "," + std::to_string(r.i64(5)) +
-                       ") failed " + std::to_string(attempts) + " times; last error from worker " +
-                       worker_id + ": " + error;
-        }
-        tx.commit();
-        changed();
-    }
-    if (!fail_job_id.empty()) fail_job(fail_job_id, fail_msg);
+    // The job fails in the same transaction: there is no moment where the task is queued again.
+    if (!released && attempts >= max_attempts)
+        end_job_locked(job_id, v1::JOB_FAILED,
+                       where + " failed " + std::to_string(attempts) +
+                           " times; last error from worker " + worker_id + ": " + error);
+    tx.commit();
+    changed();
 }
 
 int JobStore::requeue_expired() {
@@ -449,13 +447,34 @@ std::vector<FrameRef> JobStore::frames_to_merge() {
     return out;
 }
 
-std::vector<std::string> JobStore::frame_spool(const std::string& job_id, int frame) {
+std::vector<JobStore::SpooledTile> JobStore::frame_spool(const std::string& job_id, int frame) {
     std::lock_guard<std::mutex> l(mu_);
-    auto r = db_.prepare("SELECT spool FROM tasks WHERE job_id = ? AND frame = ? ORDER BY id");
+    auto r = db_.prepare("SELECT id, spool FROM tasks WHERE job_id = ? AND frame = ? ORDER BY id");
     r.bind(1, job_id).bind(2, int64_t(frame));
-    std::vector<std::string> out;
-    while (r.step()) out.push_back(r.text(0));
+    std::vector<SpooledTile> out;
+    while (r.step()) out.push_back({r.i64(0), r.text(1)});
     return out;
+}
+
+void JobStore::requeue_spooled(const std::string& job_id, int frame,
+                               const std::vector<int64_t>& tasks) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    int n = 0;
+    for (int64_t id : tasks) {
+        db_.prepare("UPDATE tasks SET state = 0, spool = '', lease_id = '', worker_id = '' "
+                    "WHERE id = ? AND state = 2")
+            .bind(1, id)
+            .run();
+        n += int(db_.changes());
+    }
+    db_.prepare("UPDATE frames SET tasks_done = tasks_done - ? WHERE job_id = ? AND frame = ?")
+        .bind(1, int64_t(n))
+        .bind(2, job_id)
+        .bind(3, int64_t(frame))
+        .run();
+    tx.commit();
+    changed();
 }
 
 std::vector<uint32_t> JobStore::frame_disabled_layers(const std::string& job_id, int frame) {

@@ -70,7 +70,14 @@ public:
     int requeue_expired();
 
     std::vector<FrameRef> frames_to_merge();
-    std::vector<std::string> frame_spool(const std::string& job_id, int frame);
+    struct SpooledTile {
+        int64_t task_id;
+        std::string path;
+    };
+    std::vector<SpooledTile> frame_spool(const std::string& job_id, int frame);
+    // Tiles whose spool file turned out missing or unreadable (a power loss before the page
+    // cache reached the disk, a disk error): back to the queue to be rendered again.
+    void requeue_spooled(const std::string& job_id, int frame, const std::vector<int64_t>& tasks);
     std::vector<uint32_t> frame_disabled_layers(const std::string& job_id, int frame);
     std::string frame_output(const std::string& job_id, int frame);
     void frame_written(const std::string& job_id, int frame);
@@ -86,6 +93,7 @@ public:
 
 private:
     void changed();
+    bool end_job_locked(const std::string& job_id, v1::JobState state, const std::string& error);
     v1::JobStatus status_locked(Statement& row, bool with_frames);
     std::vector<v1::Asset> assets_locked(const std::string& job_id);
     std::mutex mu_;

@@ -2,12 +2,33 @@
 
 namespace umbra::coord {
 
-Statement::Statement(sqlite3* db, const char* sql) : db_(db), sql_(sql) {
+Statement::Statement(sqlite3* db, const char* sql, sqlite3_stmt* cached, bool* in_use)
+    : db_(db), st_(cached), sql_(sql), in_use_(in_use) {
+    if (st_) {
+        *in_use_ = true;
+        return;
+    }
+    in_use_ = nullptr;
     if (sqlite3_prepare_v2(db, sql, -1, &st_, nullptr) != SQLITE_OK)
         throw DbError(std::string("sqlite: ") + sqlite3_errmsg(db) + " in: " + sql_);
 }
 Statement::~Statement() {
-    sqlite3_finalize(st_);
+    if (in_use_) {
+        sqlite3_reset(st_);
+        sqlite3_clear_bindings(st_);
+        *in_use_ = false;
+    } else {
+        sqlite3_finalize(st_);
+    }
+}
+
+Statement Database::prepare(const char* sql) {
+    Cached& c = cache_[sql];
+    if (c.in_use) return Statement(db_, sql); // the same SQL nested: a private copy
+    if (!c.st &&
+        sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, &c.st, nullptr) != SQLITE_OK)
+        throw DbError(std::string("sqlite: ") + sqlite3_errmsg(db_) + " in: " + sql);
+    return Statement(db_, sql, c.st, &c.in_use);
 }
 
 Statement& Statement::bind(int i, int64_t v) {
@@ -71,6 +92,7 @@ Database::Database(const std::string& path) {
     exec("PRAGMA foreign_keys=ON");
 }
 Database::~Database() {
+    for (auto& [sql, c] : cache_) sqlite3_finalize(c.st);
     sqlite3_close(db_);
 }
 

@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 namespace umbra::coord {
 
@@ -14,8 +15,9 @@ struct DbError : std::runtime_error {
 
 class Statement {
 public:
-    Statement(sqlite3* db, const char* sql);
-    ~Statement();
+    // Borrows `cached` (marked in use until destroyed) when given, else prepares its own.
+    Statement(sqlite3* db, const char* sql, sqlite3_stmt* cached = nullptr, bool* in_use = nullptr);
+    ~Statement(); // a borrowed statement is reset and handed back
     Statement(const Statement&) = delete;
     Statement& operator=(const Statement&) = delete;
     Statement& bind(int i, int64_t v);
@@ -33,7 +35,8 @@ public:
 private:
     sqlite3* db_;
     sqlite3_stmt* st_ = nullptr;
-    std::string sql_;
+    const char* sql_;
+    bool* in_use_ = nullptr;
 };
 
 class Database {
@@ -43,12 +46,19 @@ public:
     Database(const Database&) = delete;
     Database& operator=(const Database&) = delete;
     void exec(const char* sql);
-    Statement prepare(const char* sql) { return Statement(db_, sql); }
+    // Statements are prepared once per SQL text and reused: the store's hot paths (lease,
+    // complete) run the same few statements per task. Not thread-safe; the store serialises.
+    Statement prepare(const char* sql);
     int64_t changes() const { return sqlite3_changes(db_); }
     int64_t last_insert_id() const { return sqlite3_last_insert_rowid(db_); }
 
 private:
+    struct Cached {
+        sqlite3_stmt* st = nullptr;
+        bool in_use = false;
+    };
     sqlite3* db_ = nullptr;
+    std::unordered_map<std::string, Cached> cache_;
 };
 
 // BEGIN IMMEDIATE ... COMMIT, rolled back if not committed (an exception on the way).

@@ -2,12 +2,13 @@
 // spool, failures.
 #include <cctype>
 #include <filesystem>
-#include <fstream>
 #include <grpcpp/grpcpp.h>
 
 #include "coordinator/coordinator.h"
 #include "core/film/tile_codec.h"
+#include "core/io/mapped_file.h"
 #include "proto/wire/channel.h"
+#include "proto/wire/receive_stream.h"
 #include "proto/wire/spec_convert.h"
 #include "proto/wire/verified_file.h"
 #include "umbra/v1/workers.grpc.pb.h"
@@ -19,6 +20,11 @@ using grpc::ServerContext;
 using grpc::Status;
 using grpc::StatusCode;
 
+bool same_tile(const TileTask& a, const TileTask& b) {
+    return a.frame == b.frame && a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1 &&
+           a.sample_begin == b.sample_begin && a.sample_end == b.sample_end;
+}
+
 // A 1023-layer 64x64 tile is ~50 MB; anything far beyond is not a tile.
 constexpr uint64_t kMaxTileBytes = uint64_t(2) << 30;
 
@@ -28,7 +34,7 @@ public:
 
     Status Register(ServerContext*, const v1::RegisterRequest* req,
                     v1::RegisterResponse* resp) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kRegister);
         resp->set_worker_id(c_.store().register_worker(req->name(), req->cores(),
                                                        req->memory_bytes(), req->version()));
         resp->set_heartbeat_seconds(std::max(1, int(c_.options().lease_seconds / 4)));
@@ -38,13 +44,32 @@ public:
         return Status::OK;
     }
 
-    Status LeaseTask(ServerContext*, const v1::LeaseTaskRequest* req,
+    Status LeaseTask(ServerContext* ctx, const v1::LeaseTaskRequest* req,
                      v1::LeaseTaskResponse* resp) override {
-        RpcTimer timer(c_);
         if (!c_.store().worker_known(req->worker_id()))
             return Status(StatusCode::UNAUTHENTICATED, "unknown worker; register first");
-        auto lease = c_.store().lease_task(req->worker_id(), c_.options().lease_seconds);
+        const auto until = std::chrono::steady_clock::now() +
+                           std::chrono::milliseconds(std::min<uint32_t>(req->wait_ms(), 10000));
+        std::optional<Lease> lease;
+        for (;;) {
+            // Waiting is not the farm's cost; only the attempts are timed.
+            const uint64_t seen = c_.store().changes();
+            {
+                RpcTimer timer(c_.rpc_counters(), Rpc::kLease);
+                lease = c_.store().lease_task(req->worker_id(), c_.options().lease_seconds);
+            }
+            if (lease || ctx->IsCancelled() || c_.stopping() ||
+                std::chrono::steady_clock::now() >= until)
+                break;
+            c_.store().wait_for_change(seen, 200);
+        }
         if (!lease) return Status::OK; // granted = false
+        if (ctx->IsCancelled()) {
+            // The worker gave up on the call (it is shutting down): the task goes straight back.
+            c_.store().fail_task(lease->task_id, lease->lease_id, req->worker_id(), "lease unused",
+                                 true, c_.options().max_attempts);
+            return Status(StatusCode::CANCELLED, "the call was cancelled");
+        }
         resp->set_granted(true);
         resp->set_task_id(lease->task_id);
         resp->set_lease_id(lease->lease_id);
@@ -60,7 +85,7 @@ public:
 
     Status Heartbeat(ServerContext*, const v1::HeartbeatRequest* req,
                      v1::HeartbeatResponse* resp) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kHeartbeat);
         resp->set_keep_going(c_.store().heartbeat(req->worker_id(), req->task_id(), req->lease_id(),
                                                   c_.options().lease_seconds));
         return Status::OK;
@@ -68,6 +93,8 @@ public:
 
     Status CompleteTask(ServerContext*, grpc::ServerReader<v1::CompleteTaskChunk>* reader,
                         v1::CompleteTaskResponse* resp) override {
+        // Receiving counts too: on loopback it is the copy through gRPC into the spool.
+        RpcTimer timer(c_.rpc_counters(), Rpc::kComplete);
         v1::CompleteTaskChunk msg;
         if (!reader->Read(&msg) || !msg.has_header())
             return Status(StatusCode::INVALID_ARGUMENT, "CompleteTask: the first message must be "
@@ -83,38 +110,29 @@ public:
             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
         const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
                                        std::to_string(h.task_id()) + "." + lease + ".tile";
-        const std::string incoming = final_path + ".incoming";
-        // Bytes go straight to the spool file, never all in memory at once on the way in.
-        wire::VerifiedFileWriter out(incoming);
-        while (reader->Read(&msg)) {
-            if (out.size() + msg.data().size() > h.size())
-                return Status(StatusCode::INVALID_ARGUMENT, "more bytes than the header announced");
-            if (!out.write(msg.data().data(), msg.data().size()))
-                return Status(StatusCode::INTERNAL, out.error());
-        }
-        RpcTimer timer(c_);
-        if (!out.commit("", int64_t(h.size())))
-            return Status(StatusCode::INVALID_ARGUMENT, out.error());
-        // Validate what was spooled before it counts: it must decode and be this task's tile.
-        std::ifstream in(incoming, std::ios::binary);
-        std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)), {});
-        TileResult tile;
-        std::string err;
+        wire::VerifiedFileWriter out(final_path, false);
+        if (Status s = wire::receive_chunks(*reader, msg, out, h.size()); !s.ok()) return s;
+        // Before it counts, the spooled result must decode and be this task's tile. Not fsynced:
+        // it survives a killed coordinator, and a restart re-checks spooled tiles (power loss
+        // costs a re-render, never a corrupt frame).
         const TileTask& want = info->second;
-        bool ok = decode_tile(data.data(), data.size(), &tile, &err);
-        if (ok && (tile.task.frame != want.frame || tile.task.x0 != want.x0 ||
-                   tile.task.y0 != want.y0 || tile.task.x1 != want.x1 || tile.task.y1 != want.y1 ||
-                   tile.task.sample_begin != want.sample_begin ||
-                   tile.task.sample_end != want.sample_end))
-            ok = false, err = "the result is for another tile";
-        if (!ok) {
-            std::remove(incoming.c_str());
-            return Status(StatusCode::INVALID_ARGUMENT,
-                          "task " + std::to_string(h.task_id()) + ": bad tile result: " + err);
-        }
-        std::error_code ec;
-        std::filesystem::rename(incoming, final_path, ec);
-        if (ec) return Status(StatusCode::INTERNAL, final_path + ": " + ec.message());
+        wire::VerifiedFileWriter::CommitOptions commit;
+        commit.durable = false;
+        commit.check = [&](const std::string& path) -> std::string {
+            try {
+                const MappedFile bytes(path);
+                TileResult tile;
+                std::string err;
+                if (!decode_tile(bytes.data(), bytes.size(), &tile, &err)) return err;
+                if (!same_tile(tile.task, want)) return "the result is for another tile";
+                return "";
+            } catch (const std::exception& e) {
+                return e.what();
+            }
+        };
+        if (!out.commit("", int64_t(h.size()), commit))
+            return Status(StatusCode::INVALID_ARGUMENT, "task " + std::to_string(h.task_id()) +
+                                                            ": bad tile result: " + out.error());
         const std::vector<uint32_t> disabled(h.disabled_layers().begin(),
                                              h.disabled_layers().end());
         const CompleteOutcome o =
@@ -127,7 +145,7 @@ public:
 
     Status FailTask(ServerContext*, const v1::FailTaskRequest* req,
                     v1::FailTaskResponse*) override {
-        RpcTimer timer(c_);
+        RpcTimer timer(c_.rpc_counters(), Rpc::kFail);
         c_.store().fail_task(req->task_id(), req->lease_id(), req->worker_id(), req->error(),
                              req->released(), c_.options().max_attempts);
         if (!req->released())

@@ -28,6 +28,7 @@ add_library(umbra_core STATIC
   io/exr_io.cpp
   io/png_io.cpp
   io/frame_output.cpp
+  io/mapped_file.cpp
   job/job_spec.cpp
   job/frame_assembly.cpp
   job/local_job.cpp

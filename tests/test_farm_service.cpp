@@ -1,9 +1,11 @@
 // The coordinator's services in-process over a real loopback socket: submission validation,
 // asset dedup across jobs, and a 1023-layer tile (tens of MB) crossing the wire in chunks and
 // merged into its frame.
+#include <chrono>
 #include <filesystem>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <thread>
 
 #include "coordinator/coordinator.h"
 #include "core/film/tile_codec.h"
@@ -67,6 +69,63 @@ struct FarmFixture : ::testing::Test {
         v1::HasBlobsResponse resp;
         EXPECT_TRUE(stub->HasBlobs(&ctx, req, &resp).ok());
         return {resp.missing().begin(), resp.missing().end()};
+    }
+    std::string register_worker(const std::string& name) {
+        auto workers = v1::WorkerService::NewStub(channel);
+        grpc::ClientContext ctx;
+        v1::RegisterRequest r;
+        r.set_name(name);
+        v1::RegisterResponse reg;
+        EXPECT_TRUE(workers->Register(&ctx, r, &reg).ok());
+        return reg.worker_id();
+    }
+    grpc::Status lease(const std::string& worker, v1::LeaseTaskResponse* out,
+                       uint32_t wait_ms = 0) {
+        auto workers = v1::WorkerService::NewStub(channel);
+        grpc::ClientContext ctx;
+        v1::LeaseTaskRequest r;
+        r.set_worker_id(worker);
+        r.set_wait_ms(wait_ms);
+        return workers->LeaseTask(&ctx, r, out);
+    }
+    // Streams `bytes` as the result of `lease`; `accepted` tells whether it counted.
+    grpc::Status complete(const std::string& worker, const v1::LeaseTaskResponse& lease,
+                          const std::vector<uint8_t>& bytes, bool* accepted = nullptr) {
+        auto workers = v1::WorkerService::NewStub(channel);
+        grpc::ClientContext ctx;
+        v1::CompleteTaskResponse resp;
+        auto w = workers->CompleteTask(&ctx, &resp);
+        v1::CompleteTaskChunk m;
+        m.mutable_header()->set_worker_id(worker);
+        m.mutable_header()->set_task_id(lease.task_id());
+        m.mutable_header()->set_lease_id(lease.lease_id());
+        m.mutable_header()->set_size(bytes.size());
+        bool ok = w->Write(m);
+        for (size_t off = 0; ok && off < bytes.size(); off += wire::kChunkBytes) {
+            v1::CompleteTaskChunk d;
+            d.set_data(bytes.data() + off, std::min(wire::kChunkBytes, bytes.size() - off));
+            ok = w->Write(d);
+        }
+        w->WritesDone();
+        const grpc::Status st = w->Finish();
+        if (accepted) *accepted = resp.accepted();
+        return st;
+    }
+    // Polls until the job is done or failed (or ~30 s pass).
+    v1::JobStatus wait_job(const std::string& job) {
+        auto jobs = v1::JobService::NewStub(channel);
+        v1::JobStatus st;
+        for (int i = 0; i < 600; ++i) {
+            grpc::ClientContext ctx;
+            v1::GetJobRequest r;
+            r.set_job_id(job);
+            EXPECT_TRUE(jobs->GetJob(&ctx, r, &st).ok());
+            if (st.state() == v1::JOB_DONE || st.state() == v1::JOB_FAILED ||
+                st.state() == v1::JOB_CANCELLED)
+                break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+        return st;
     }
     grpc::Status submit(const std::string& scene_text, const std::string& output,
                         std::string* job_id, int res = 32) {
@@ -183,22 +242,10 @@ TEST_F(FarmFixture, A1023LayerTileCrossesTheWireAndIsMerged) {
     std::string job;
     const grpc::Status s = submit(ten_casters(), "big.exr", &job);
     ASSERT_TRUE(s.ok()) << s.error_message();
-    auto workers = v1::WorkerService::NewStub(channel);
-    v1::RegisterResponse reg;
-    {
-        grpc::ClientContext ctx;
-        v1::RegisterRequest r;
-        r.set_name("test");
-        ASSERT_TRUE(workers->Register(&ctx, r, &reg).ok());
-    }
+    const std::string worker = register_worker("test");
     v1::LeaseTaskResponse lease;
-    {
-        grpc::ClientContext ctx;
-        v1::LeaseTaskRequest r;
-        r.set_worker_id(reg.worker_id());
-        ASSERT_TRUE(workers->LeaseTask(&ctx, r, &lease).ok());
-        ASSERT_TRUE(lease.granted());
-    }
+    ASSERT_TRUE(this->lease(worker, &lease).ok());
+    ASSERT_TRUE(lease.granted());
     const TileTask task = wire::from_proto(lease.task());
     ASSERT_EQ(task.width() * task.height(), 32 * 32);
     // Every layer at every pixel: 1024 px x 1023 layers, ~29 MB encoded, 7x gRPC's default cap.
@@ -218,63 +265,113 @@ TEST_F(FarmFixture, A1023LayerTileCrossesTheWireAndIsMerged) {
     for (size_t i = 0; i < px; ++i) tile.sums[i * 4 + 3] = 1.0;
     const std::vector<uint8_t> bytes = encode_tile(tile);
     ASSERT_GT(bytes.size(), size_t(20) << 20);
-    {
-        grpc::ClientContext ctx;
-        v1::CompleteTaskResponse resp;
-        auto w = workers->CompleteTask(&ctx, &resp);
-        v1::CompleteTaskChunk m;
-        m.mutable_header()->set_worker_id(reg.worker_id());
-        m.mutable_header()->set_task_id(lease.task_id());
-        m.mutable_header()->set_lease_id(lease.lease_id());
-        m.mutable_header()->set_size(bytes.size());
-        ASSERT_TRUE(w->Write(m));
-        for (size_t off = 0; off < bytes.size(); off += wire::kChunkBytes) {
-            v1::CompleteTaskChunk d;
-            d.set_data(bytes.data() + off, std::min(wire::kChunkBytes, bytes.size() - off));
-            ASSERT_TRUE(w->Write(d));
-        }
-        w->WritesDone();
-        const grpc::Status st = w->Finish();
-        ASSERT_TRUE(st.ok()) << st.error_message();
-        EXPECT_TRUE(resp.accepted());
-    }
-    // Completing it twice is harmless.
-    {
-        grpc::ClientContext ctx;
-        v1::CompleteTaskResponse resp;
-        auto w = workers->CompleteTask(&ctx, &resp);
-        v1::CompleteTaskChunk m;
-        *m.mutable_header() = {};
-        m.mutable_header()->set_task_id(lease.task_id());
-        m.mutable_header()->set_lease_id("another");
-        m.mutable_header()->set_size(bytes.size());
-        w->Write(m);
-        for (size_t off = 0; off < bytes.size(); off += wire::kChunkBytes) {
-            v1::CompleteTaskChunk d;
-            d.set_data(bytes.data() + off, std::min(wire::kChunkBytes, bytes.size() - off));
-            w->Write(d);
-        }
-        w->WritesDone();
-        ASSERT_TRUE(w->Finish().ok());
-        EXPECT_FALSE(resp.accepted());
-    }
-    // Wait for the merge.
-    auto jobs = v1::JobService::NewStub(channel);
-    v1::JobStatus st;
-    for (int i = 0; i < 600; ++i) {
-        grpc::ClientContext ctx;
-        v1::GetJobRequest r;
-        r.set_job_id(job);
-        ASSERT_TRUE(jobs->GetJob(&ctx, r, &st).ok());
-        if (st.state() == v1::JOB_DONE || st.state() == v1::JOB_FAILED) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ASSERT_EQ(st.state(), v1::JOB_DONE) << st.error();
+    bool accepted = false;
+    grpc::Status st = complete(worker, lease, bytes, &accepted);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+    EXPECT_TRUE(accepted);
+    // Completing it twice is harmless: refused, and the accepted copy stays.
+    v1::LeaseTaskResponse stale = lease;
+    stale.set_lease_id("another");
+    st = complete(worker, stale, bytes, &accepted);
+    EXPECT_FALSE(accepted);
+    const v1::JobStatus job_status = wait_job(job);
+    ASSERT_EQ(job_status.state(), v1::JOB_DONE) << job_status.error();
     const auto parts = read_exr(dir + "/out/big.exr");
     ASSERT_EQ(parts.size(), 1024u); // rgba + 1023 layers
     // Layer 1023's red is its index; green is the pixel index (sums of one sample).
     const Image& last = parts[1023].image;
     EXPECT_FLOAT_EQ(last.at(5, 0, 2), 1023.0f) << parts[1023].name; // channels sorted: B, G, R
+}
+
+} // namespace
+} // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+// An idle worker's lease call is held (long poll) and answered the moment work arrives.
+TEST_F(FarmFixture, ALongPolledLeaseIsGrantedAsSoonAsAJobArrives) {
+    const std::string worker = register_worker("poller");
+    const auto lease_call = [&](uint32_t wait_ms, v1::LeaseTaskResponse* out) {
+        return lease(worker, out, wait_ms);
+    };
+    using Clock = std::chrono::steady_clock;
+    auto t0 = Clock::now();
+    v1::LeaseTaskResponse none;
+    ASSERT_TRUE(lease_call(300, &none).ok());
+    EXPECT_FALSE(none.granted());
+    EXPECT_GE(Clock::now() - t0, std::chrono::milliseconds(280)) << "the call waits for work";
+
+    v1::LeaseTaskResponse lease;
+    grpc::Status status;
+    Clock::time_point answered;
+    std::thread poller([&] {
+        status = lease_call(8000, &lease);
+        answered = Clock::now();
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    std::string job;
+    const auto submitted = Clock::now();
+    ASSERT_TRUE(submit(kSimple, "poll.exr", &job).ok());
+    poller.join();
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_TRUE(lease.granted());
+    EXPECT_EQ(lease.job_id(), job);
+    EXPECT_LT(answered - submitted, std::chrono::milliseconds(1500))
+        << "granted as soon as the job was queued, not at the end of the poll";
+}
+
+} // namespace
+} // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+// A plain (no layers, no AOVs) tile of constant radiance `value`, as a worker would send it.
+std::vector<uint8_t> plain_tile(const v1::LeaseTaskResponse& lease, double value) {
+    TileResult tile;
+    tile.task = wire::from_proto(lease.task());
+    tile.channels = tile.base_channels = 4;
+    const size_t px = size_t(tile.task.width()) * tile.task.height();
+    for (size_t p = 0; p < px; ++p) tile.sums.insert(tile.sums.end(), {value, value, value, 1.0});
+    tile.layer_begin.assign(px + 1, 0);
+    return encode_tile(tile);
+}
+
+// Spooled tiles are not fsynced (they survive a killed coordinator); one the disk lost anyway is
+// found at merge time and rendered again instead of failing the job or writing a bad frame.
+TEST_F(FarmFixture, ASpooledTileTheDiskLostIsRenderedAgain) {
+    std::string job;
+    ASSERT_TRUE(submit(kSimple, "lost.exr", &job, 64).ok()); // 4 tiles of 32
+    const std::string worker = register_worker("w");
+    std::vector<v1::LeaseTaskResponse> leases(4);
+    for (auto& l : leases) {
+        ASSERT_TRUE(lease(worker, &l).ok());
+        ASSERT_TRUE(l.granted());
+    }
+    bool accepted = false;
+    ASSERT_TRUE(complete(worker, leases[0], plain_tile(leases[0], 0.5), &accepted).ok());
+    ASSERT_TRUE(accepted);
+    // The disk loses the first tile.
+    int removed = 0;
+    for (auto& e : std::filesystem::recursive_directory_iterator(dir + "/data/spool"))
+        if (e.is_regular_file()) removed += std::filesystem::remove(e.path());
+    ASSERT_EQ(removed, 1);
+    for (int i = 1; i < 4; ++i)
+        ASSERT_TRUE(complete(worker, leases[size_t(i)], plain_tile(leases[size_t(i)], 0.5)).ok());
+    // The merger finds it unreadable and queues that task again.
+    v1::LeaseTaskResponse again;
+    ASSERT_TRUE(lease(worker, &again, 5000).ok());
+    ASSERT_TRUE(again.granted());
+    EXPECT_EQ(again.task_id(), leases[0].task_id());
+    ASSERT_TRUE(complete(worker, again, plain_tile(again, 0.5), &accepted).ok());
+    EXPECT_TRUE(accepted);
+    const v1::JobStatus st = wait_job(job);
+    ASSERT_EQ(st.state(), v1::JOB_DONE) << st.error();
+    const auto parts = read_exr(dir + "/out/lost.exr");
+    ASSERT_FALSE(parts.empty());
+    for (int y = 0; y < 64; y += 31)
+        for (int x = 0; x < 64; x += 31) EXPECT_FLOAT_EQ(parts[0].image.at(x, y, 0), 0.5f);
 }
 
 } // namespace

@@ -19,6 +19,7 @@
 #include "umbra/v1/assets.grpc.pb.h"
 #include "umbra/v1/workers.grpc.pb.h"
 #include "worker/asset_cache.h"
+#include "worker/upload_queue.h"
 
 namespace umbra::worker {
 namespace {
@@ -48,41 +49,74 @@ public:
     Worker(const WorkerOptions& o, const std::atomic<bool>& stop)
         : o_(o), stop_(stop), channel_(wire::make_channel(o.coordinator)),
           workers_(v1::WorkerService::NewStub(channel_)),
-          assets_(v1::AssetService::NewStub(channel_)), cache_(o.cache_dir, o.cache_bytes) {
+          assets_(v1::AssetService::NewStub(channel_)), cache_(o.cache_dir, o.cache_bytes),
+          uploads_([this](PendingResult& r) { send_result(r); }) {
         threads_ =
             o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
     }
 
     int run() {
         if (!register_self()) return stop_ ? 0 : 1;
+        // SIGTERM must not wait out a long-polling lease call: cancel it.
+        std::thread stop_watch([this] {
+            while (!stop_ && !finished_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            std::lock_guard<std::mutex> l(lease_ctx_mu_);
+            if (lease_ctx_) lease_ctx_->TryCancel();
+        });
+        const int status = lease_loop();
+        finished_ = true;
+        stop_watch.join();
+        uploads_.drain(); // the last tile goes home before the worker leaves
+        return status;
+    }
+
+private:
+    int lease_loop() {
         double wait = o_.idle_poll_seconds;
         int done = 0;
         while (!stop_ && (o_.max_tasks == 0 || done < o_.max_tasks)) {
             v1::LeaseTaskResponse lease;
             grpc::ClientContext ctx;
-            wire::set_deadline(ctx, 10);
+            wire::set_deadline(ctx, o_.lease_wait_seconds + 10);
             v1::LeaseTaskRequest req;
             req.set_worker_id(id_);
+            req.set_wait_ms(uint32_t(o_.lease_wait_seconds * 1000));
+            {
+                std::lock_guard<std::mutex> l(lease_ctx_mu_);
+                if (stop_) break;
+                lease_ctx_ = &ctx;
+            }
             const grpc::Status s = workers_->LeaseTask(&ctx, req, &lease);
+            {
+                std::lock_guard<std::mutex> l(lease_ctx_mu_);
+                lease_ctx_ = nullptr;
+            }
+            if (stop_) {
+                // Granted just as we were told to stop: hand it straight back.
+                if (s.ok() && lease.granted())
+                    report_failure(id_, lease.task_id(), lease.lease_id(), "worker shutting down",
+                                   true);
+                break;
+            }
             if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
                 // The coordinator lost us (a fresh store): register again.
                 if (!register_self()) return stop_ ? 0 : 1;
                 continue;
             }
-            if (!s.ok() || !lease.granted()) {
-                if (!s.ok()) log("umbra-worker: lease failed: %s%s\n", s.error_message());
+            if (!s.ok()) {
+                log("umbra-worker: lease failed: %s%s\n", s.error_message());
                 sleep_for(wait);
                 wait = std::min(2.0, wait * 1.5);
                 continue;
             }
             wait = o_.idle_poll_seconds;
+            if (!lease.granted()) continue; // the long poll ended with nothing to do: ask again
             run_task(lease);
             ++done;
         }
         return 0;
     }
 
-private:
     void sleep_for(double seconds) {
         const auto until = Clock::now() + std::chrono::milliseconds(int64_t(seconds * 1000));
         while (!stop_ && Clock::now() < until)
@@ -219,9 +253,15 @@ private:
             Scene& scene = frame_scene(lease);
             const TileTask task = wire::from_proto(lease.task());
             // A revoked lease (heartbeat) or SIGTERM stops the render between rows.
-            const TileResult tile = render_tile_parallel(
-                scene, task, threads_, [&] { return cancel.load() || stop_.load(); });
-            upload(lease, scene, tile);
+            PendingResult result;
+            result.tile = render_tile_parallel(scene, task, threads_,
+                                               [&] { return cancel.load() || stop_.load(); });
+            result.worker_id = id_;
+            result.lease_id = lease.lease_id();
+            result.task_id = lease.task_id();
+            result.disabled_layers = scene.shadow_layers.disabled_layers;
+            // Sent in the background: the next lease and render start now.
+            uploads_.push(std::move(result));
         } catch (const RenderCancelled&) {
             released = stop_;
             error = stop_ ? "worker shutting down" : "lease revoked";
@@ -237,36 +277,58 @@ private:
         if (!error.empty()) {
             if (error != "lease revoked") {
                 log("umbra-worker: task failed: %s%s\n", error);
-                v1::FailTaskRequest req;
-                req.set_worker_id(id_);
-                req.set_task_id(lease.task_id());
-                req.set_lease_id(lease.lease_id());
-                req.set_error(error);
-                req.set_released(released);
-                v1::FailTaskResponse resp;
-                grpc::ClientContext ctx;
-                wire::set_deadline(ctx, 5);
-                workers_->FailTask(&ctx, req, &resp);
+                report_failure(id_, lease.task_id(), lease.lease_id(), error, released);
             }
             // A scene that failed to build is not kept.
             loaded_ = LoadedFrame();
         }
     }
 
-    void upload(const v1::LeaseTaskResponse& lease, const Scene& scene, const TileResult& tile) {
-        const std::vector<uint8_t> bytes = encode_tile(tile);
+    void report_failure(const std::string& worker_id, int64_t task_id, const std::string& lease_id,
+                        const std::string& error, bool released) {
+        v1::FailTaskRequest req;
+        req.set_worker_id(worker_id);
+        req.set_task_id(task_id);
+        req.set_lease_id(lease_id);
+        req.set_error(error);
+        req.set_released(released);
+        v1::FailTaskResponse resp;
+        grpc::ClientContext ctx;
+        wire::set_deadline(ctx, 5);
+        workers_->FailTask(&ctx, req, &resp);
+    }
+
+    // Runs on the upload queue's thread. A coordinator that is briefly unreachable is retried
+    // while the lease lasts; a refused result is reported as the task's failure.
+    void send_result(PendingResult& r) {
+        const std::vector<uint8_t> bytes = encode_tile(r.tile);
+        grpc::Status s;
+        for (int attempt = 0; attempt < 4; ++attempt) {
+            if (attempt) std::this_thread::sleep_for(std::chrono::milliseconds(500 << attempt));
+            s = stream_result(r, bytes);
+            if (s.error_code() != grpc::StatusCode::UNAVAILABLE) break;
+        }
+        if (s.ok()) return;
+        const std::string error = "uploading the result failed: " + s.error_message();
+        log("umbra-worker: %s%s\n", error);
+        if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+            s.error_code() != grpc::StatusCode::FAILED_PRECONDITION)
+            report_failure(r.worker_id, r.task_id, r.lease_id, error, false);
+    }
+
+    grpc::Status stream_result(const PendingResult& r, const std::vector<uint8_t>& bytes) {
         v1::CompleteTaskResponse resp;
         grpc::ClientContext ctx;
         wire::set_deadline(ctx, 600);
         auto writer = workers_->CompleteTask(&ctx, &resp);
         v1::CompleteTaskChunk msg;
         v1::CompleteTaskHeader* h = msg.mutable_header();
-        h->set_worker_id(id_);
-        h->set_task_id(lease.task_id());
-        h->set_lease_id(lease.lease_id());
+        h->set_worker_id(r.worker_id);
+        h->set_task_id(r.task_id);
+        h->set_lease_id(r.lease_id);
         h->set_size(bytes.size());
-        h->set_render_seconds(tile.stats.seconds);
-        for (uint32_t m : scene.shadow_layers.disabled_layers) h->add_disabled_layers(m);
+        h->set_render_seconds(r.tile.stats.seconds);
+        for (uint32_t m : r.disabled_layers) h->add_disabled_layers(m);
         bool ok = writer->Write(msg);
         for (size_t off = 0; ok && off < bytes.size(); off += wire::kChunkBytes) {
             v1::CompleteTaskChunk data;
@@ -274,8 +336,7 @@ private:
             ok = writer->Write(data);
         }
         writer->WritesDone();
-        const grpc::Status s = writer->Finish();
-        if (!s.ok()) throw std::runtime_error("uploading the result failed: " + s.error_message());
+        return writer->Finish();
     }
 
     const WorkerOptions& o_;
@@ -288,6 +349,10 @@ private:
     int threads_ = 1;
     int heartbeat_seconds_ = 5;
     LoadedFrame loaded_;
+    std::mutex lease_ctx_mu_;
+    grpc::ClientContext* lease_ctx_ = nullptr; // the lease call in flight, if any
+    std::atomic<bool> finished_{false};
+    UploadQueue uploads_; // last member: destroyed first, sending what it holds
 };
 
 } // namespace

@@ -14,7 +14,8 @@ struct WorkerOptions {
     std::string cache_dir = "umbra-cache";
     uint64_t cache_bytes = uint64_t(20) << 30;
     std::string name;
-    double idle_poll_seconds = 0.25; // first wait when there is no work; backs off to 2 s
+    double lease_wait_seconds = 5;   // long poll: how long the coordinator may hold a lease call
+    double idle_poll_seconds = 0.25; // wait after a failed lease call; backs off to 2 s
     int max_tasks = 0;               // 0: run until stopped (tests and benchmarks set it)
 };
 
