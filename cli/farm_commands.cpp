@@ -27,7 +27,21 @@ struct FarmArgs {
     bool casters_given = false, wait = false, quiet = false, shared = false;
     int spp = 0, tile = 64, priority = 0, sample_splits = 1;
     long long seed = -1;
+    // Security (docs/farm.md): the coordinator's token and TLS files.
+    std::string token_file, tls_ca, tls_cert, tls_key, tls_server_name;
 };
+
+// A channel to the coordinator with the token and TLS the flags ask for. Throws naming the file
+// if a token or certificate cannot be read.
+std::shared_ptr<grpc::Channel> connect(const FarmArgs& a) {
+    wire::ClientSecurity sec;
+    if (!a.token_file.empty()) sec.token = wire::read_token_file(a.token_file);
+    sec.tls_ca = a.tls_ca;
+    sec.tls_cert = a.tls_cert;
+    sec.tls_key = a.tls_key;
+    sec.tls_server_name = a.tls_server_name;
+    return wire::make_channel(a.coordinator, sec);
+}
 
 int fail(const std::string& msg) {
     std::fprintf(stderr, "umbra: error: %s\n", msg.c_str());
@@ -61,8 +75,9 @@ const char* state_name(v1::JobState s) {
 }
 
 // Follows a job to its end with a progress bar; returns the final status.
-int watch_job(const std::string& target, const std::string& job_id, bool quiet) {
-    auto stub = v1::JobService::NewStub(wire::make_channel(target));
+int watch_job(const FarmArgs& a, const std::string& job_id, bool quiet) {
+    const std::string& target = a.coordinator;
+    auto stub = v1::JobService::NewStub(connect(a));
     grpc::ClientContext ctx;
     v1::WatchJobRequest req;
     req.set_job_id(job_id);
@@ -117,7 +132,7 @@ int run_submit(const FarmArgs& a) {
     v1::SubmitJobRequest req;
     *req.mutable_spec() = wire::to_proto(spec);
     req.set_scene(scene_name);
-    auto channel = wire::make_channel(a.coordinator);
+    auto channel = connect(a);
     if (a.shared) {
         req.set_shared_root(fs::absolute(a.scene).parent_path().lexically_normal().string());
     } else {
@@ -186,7 +201,7 @@ int run_submit(const FarmArgs& a) {
     std::printf("%s\n", resp.job_id().c_str());
     std::fflush(stdout);
     if (!a.wait) return 0;
-    return watch_job(a.coordinator, resp.job_id(), a.quiet);
+    return watch_job(a, resp.job_id(), a.quiet);
 }
 
 void print_job(const v1::JobStatus& j, bool frames) {
@@ -198,10 +213,12 @@ void print_job(const v1::JobStatus& j, bool frames) {
         for (const v1::FrameStatus& f : j.frames())
             std::printf("  frame %-6d %3d/%-3d tasks  %s%s\n", f.frame(), f.tasks_done(),
                         f.tasks_total(), f.output().c_str(), f.written() ? "" : " (pending)");
+    if (frames)
+        for (const std::string& note : j.notes()) std::printf("  note: %s\n", note.c_str());
 }
 
 int run_status(const FarmArgs& a) {
-    auto stub = v1::JobService::NewStub(wire::make_channel(a.coordinator));
+    auto stub = v1::JobService::NewStub(connect(a));
     grpc::ClientContext ctx;
     wire::set_deadline(ctx, 30);
     if (!a.job.empty()) {
@@ -223,7 +240,7 @@ int run_status(const FarmArgs& a) {
 }
 
 int run_cancel(const FarmArgs& a) {
-    auto stub = v1::JobService::NewStub(wire::make_channel(a.coordinator));
+    auto stub = v1::JobService::NewStub(connect(a));
     grpc::ClientContext ctx;
     wire::set_deadline(ctx, 30);
     v1::CancelJobRequest req;
@@ -236,7 +253,7 @@ int run_cancel(const FarmArgs& a) {
 }
 
 int run_fetch(const FarmArgs& a) {
-    auto stub = v1::JobService::NewStub(wire::make_channel(a.coordinator));
+    auto stub = v1::JobService::NewStub(connect(a));
     v1::JobStatus st;
     {
         grpc::ClientContext ctx;
@@ -279,6 +296,23 @@ int run_fetch(const FarmArgs& a) {
 void add_coordinator_option(CLI::App* cmd, FarmArgs& a) {
     cmd->add_option("--coordinator", a.coordinator, "Coordinator address HOST:PORT")
         ->envname("UMBRA_COORDINATOR");
+    cmd->add_option("--token-file", a.token_file, "File holding the coordinator's client token")
+        ->envname("UMBRA_TOKEN_FILE");
+    cmd->add_option("--tls-ca", a.tls_ca, "Speak TLS; verify the coordinator against this CA")
+        ->envname("UMBRA_TLS_CA");
+    cmd->add_option("--tls-cert", a.tls_cert, "Client certificate (PEM), for mutual TLS");
+    cmd->add_option("--tls-key", a.tls_key, "The client certificate's key (PEM)");
+    cmd->add_option("--tls-server-name", a.tls_server_name,
+                    "Verify the coordinator's certificate for this name instead of the host's");
+}
+
+// Runs a command; an error reading a token or certificate file is a clear message, not a crash.
+template <class F> int guarded_command(F&& f) {
+    try {
+        return f();
+    } catch (const std::exception& e) {
+        return fail(e.what());
+    }
 }
 
 } // namespace
@@ -311,31 +345,36 @@ void add_farm_commands(CLI::App& app) {
                      "Follow the job with a progress bar; non-zero exit unless "
                      "it finishes");
     submit->add_flag("-q,--quiet", a->quiet, "No progress or summary");
-    submit->final_callback([a] { throw CLI::RuntimeError(run_submit(*a)); });
+    submit->final_callback(
+        [a] { throw CLI::RuntimeError(guarded_command([&] { return run_submit(*a); })); });
 
     CLI::App* status = app.add_subcommand("status", "Show jobs, or one job's frames");
     status->add_option("job", a->job, "Job id");
     add_coordinator_option(status, *a);
-    status->final_callback([a] { throw CLI::RuntimeError(run_status(*a)); });
+    status->final_callback(
+        [a] { throw CLI::RuntimeError(guarded_command([&] { return run_status(*a); })); });
 
     CLI::App* watch = app.add_subcommand("watch", "Follow a job until it ends");
     watch->add_option("job", a->job, "Job id")->required();
     add_coordinator_option(watch, *a);
     watch->add_flag("-q,--quiet", a->quiet, "No progress bar");
-    watch->final_callback(
-        [a] { throw CLI::RuntimeError(watch_job(a->coordinator, a->job, a->quiet)); });
+    watch->final_callback([a] {
+        throw CLI::RuntimeError(guarded_command([&] { return watch_job(*a, a->job, a->quiet); }));
+    });
 
     CLI::App* cancel = app.add_subcommand("cancel", "Cancel a job (running workers stop)");
     cancel->add_option("job", a->job, "Job id")->required();
     add_coordinator_option(cancel, *a);
-    cancel->final_callback([a] { throw CLI::RuntimeError(run_cancel(*a)); });
+    cancel->final_callback(
+        [a] { throw CLI::RuntimeError(guarded_command([&] { return run_cancel(*a); })); });
 
     CLI::App* fetch = app.add_subcommand("fetch", "Download a job's finished frames into DIR");
     fetch->add_option("job", a->job, "Job id")->required();
     fetch->add_option("dir", a->dir, "Destination folder")->required();
     add_coordinator_option(fetch, *a);
     fetch->add_flag("-q,--quiet", a->quiet, "No summary");
-    fetch->final_callback([a] { throw CLI::RuntimeError(run_fetch(*a)); });
+    fetch->final_callback(
+        [a] { throw CLI::RuntimeError(guarded_command([&] { return run_fetch(*a); })); });
 }
 
 } // namespace umbra::cli

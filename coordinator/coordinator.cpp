@@ -20,11 +20,38 @@ struct Coordinator::Http {
 };
 
 Coordinator::Coordinator(CoordinatorOptions options) : opts_(std::move(options)) {
+    const std::string shared_token =
+        opts_.token_file.empty() ? "" : wire::read_token_file(opts_.token_file);
+    security_.client_token = opts_.client_token_file.empty()
+                                 ? shared_token
+                                 : wire::read_token_file(opts_.client_token_file);
+    security_.worker_token = opts_.worker_token_file.empty()
+                                 ? shared_token
+                                 : wire::read_token_file(opts_.worker_token_file);
+    security_.tls_cert = opts_.tls_cert;
+    security_.tls_key = opts_.tls_key;
+    security_.tls_client_ca = opts_.tls_client_ca;
+    const bool anyone_can_write =
+        security_.client_token.empty() ||
+        (security_.worker_token.empty() && !security_.workers_need_certificate());
+    if (anyone_can_write && !wire::is_loopback_address(opts_.listen) && !opts_.insecure)
+        throw std::runtime_error(
+            "--listen " + opts_.listen +
+            " is reachable from other machines but no token protects it: give --token-file "
+            "(or --client-token-file and --worker-token-file), or --insecure to accept that "
+            "anyone who can reach the port can submit jobs and results");
     fs::create_directories(opts_.data_dir);
     fs::create_directories(opts_.data_dir + "/blobs");
     fs::create_directories(spool_dir());
-    fs::create_directories(opts_.output_root);
-    store_ = std::make_unique<JobStore>(opts_.data_dir + "/store.db");
+    // An output root that cannot be made is reported per job (submission or merge), with the
+    // path, rather than keeping the coordinator from serving what it can.
+    std::error_code ec;
+    fs::create_directories(opts_.output_root, ec);
+    if (ec)
+        std::fprintf(stderr, "umbra-coordinator: warning: output root %s: %s\n",
+                     opts_.output_root.c_str(), ec.message().c_str());
+    store_ = std::make_unique<JobStore>(opts_.data_dir + "/store.db",
+                                        StorePolicy{opts_.max_attempts, opts_.max_worker_failures});
     merger_ = std::make_unique<FrameMerger>(*this);
     // After a restart: frames whose tiles all landed but whose EXR was not written yet.
     for (const FrameRef& f : store_->frames_to_merge()) merger_->enqueue(f.job_id, f.frame);
@@ -45,7 +72,7 @@ int Coordinator::start() {
     grpc::ServerBuilder builder;
     wire::configure_server(builder);
     int port = 0;
-    builder.AddListeningPort(opts_.listen, grpc::InsecureServerCredentials(), &port);
+    builder.AddListeningPort(opts_.listen, wire::server_credentials(security_), &port);
     for (auto& s : services_) builder.RegisterService(s.get());
     server_ = builder.BuildAndStart();
     if (!server_ || port == 0) throw std::runtime_error("cannot listen on " + opts_.listen);

@@ -9,6 +9,7 @@
 #include "coordinator/frame_merger.h"
 #include "coordinator/job_store.h"
 #include "coordinator/rpc_metrics.h"
+#include "proto/wire/security.h"
 
 namespace grpc {
 class Server;
@@ -23,8 +24,15 @@ struct CoordinatorOptions {
     std::string data_dir = "umbra-data";
     std::string output_root = ".";
     double lease_seconds = 30;
-    int max_attempts = 3;
+    int max_attempts = 3;        // see StorePolicy
+    int max_worker_failures = 2; // see StorePolicy
     std::string port_file; // written with the bound gRPC port once listening (for --listen :0)
+    // Security (docs/farm.md): tokens from files, TLS from PEM files.
+    std::string token_file;        // both roles
+    std::string client_token_file; // overrides token_file for clients (submit, status, ...)
+    std::string worker_token_file; // overrides token_file for workers
+    std::string tls_cert, tls_key, tls_client_ca;
+    bool insecure = false; // allows a non-loopback --listen without any token
 };
 
 class Coordinator {
@@ -39,6 +47,8 @@ public:
 
     const CoordinatorOptions& options() const { return opts_; }
     bool stopping() const { return stopping_; }
+    const wire::ServerSecurity& security() const { return security_; }
+    std::atomic<uint64_t> auth_refused{0};
     JobStore& store() { return *store_; }
     std::string blob_path(const std::string& sha256) const;
     std::string spool_dir() const { return opts_.data_dir + "/spool"; }
@@ -48,6 +58,7 @@ public:
 
 private:
     CoordinatorOptions opts_;
+    wire::ServerSecurity security_;
     std::unique_ptr<JobStore> store_;
     std::unique_ptr<FrameMerger> merger_;
     std::vector<std::unique_ptr<grpc::Service>> services_;

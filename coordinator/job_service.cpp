@@ -6,6 +6,7 @@
 
 #include "coordinator/coordinator.h"
 #include "coordinator/job_paths.h"
+#include "coordinator/rpc_guard.h"
 #include "core/scene/scene_assets.h"
 #include "proto/wire/channel.h"
 #include "proto/wire/sha256.h"
@@ -28,80 +29,94 @@ class JobServiceImpl final : public v1::JobService::Service {
 public:
     explicit JobServiceImpl(Coordinator& c) : c_(c) {}
 
-    Status SubmitJob(ServerContext*, const v1::SubmitJobRequest* req,
+    Status SubmitJob(ServerContext* ctx, const v1::SubmitJobRequest* req,
                      v1::SubmitJobResponse* resp) override {
-        RpcTimer timer(c_.rpc_counters(), Rpc::kSubmit);
-        try {
-            return submit(*req, resp);
-        } catch (const std::exception& e) {
-            return Status(StatusCode::INVALID_ARGUMENT, e.what());
-        }
+        return guarded(c_, ctx, wire::Role::kClient, "SubmitJob", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kSubmit);
+            try {
+                return submit(*req, resp);
+            } catch (const DbError&) {
+                throw; // the store's trouble, not the submission's: INTERNAL
+            } catch (const std::exception& e) {
+                return Status(StatusCode::INVALID_ARGUMENT, e.what());
+            }
+        });
     }
 
-    Status GetJob(ServerContext*, const v1::GetJobRequest* req, v1::JobStatus* resp) override {
-        RpcTimer timer(c_.rpc_counters(), Rpc::kGetJob);
-        auto s = c_.store().job_status(req->job_id(), true);
-        if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
-        *resp = *s;
-        return Status::OK;
+    Status GetJob(ServerContext* ctx, const v1::GetJobRequest* req, v1::JobStatus* resp) override {
+        return guarded(c_, ctx, wire::Role::kClient, "GetJob", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kGetJob);
+            auto s = c_.store().job_status(req->job_id(), true);
+            if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+            *resp = *s;
+            return Status::OK;
+        });
     }
 
-    Status ListJobs(ServerContext*, const v1::ListJobsRequest* req,
+    Status ListJobs(ServerContext* ctx, const v1::ListJobsRequest* req,
                     v1::ListJobsResponse* resp) override {
-        RpcTimer timer(c_.rpc_counters(), Rpc::kListJobs);
-        for (auto& j : c_.store().list_jobs(req->limit())) *resp->add_jobs() = j;
-        return Status::OK;
+        return guarded(c_, ctx, wire::Role::kClient, "ListJobs", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kListJobs);
+            for (auto& j : c_.store().list_jobs(req->limit())) *resp->add_jobs() = j;
+            return Status::OK;
+        });
     }
 
     Status WatchJob(ServerContext* ctx, const v1::WatchJobRequest* req,
                     grpc::ServerWriter<v1::JobStatus>* writer) override {
-        uint64_t seen = c_.store().changes();
-        std::string last;
-        for (;;) {
-            auto s = c_.store().job_status(req->job_id(), false);
-            if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
-            const std::string now = s->SerializeAsString();
-            if (now != last) {
-                if (!writer->Write(*s)) return Status::OK; // the client went away
-                last = now;
+        return guarded(c_, ctx, wire::Role::kClient, "WatchJob", [&]() -> Status {
+            uint64_t seen = c_.store().changes();
+            std::string last;
+            for (;;) {
+                auto s = c_.store().job_status(req->job_id(), false);
+                if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+                const std::string now = s->SerializeAsString();
+                if (now != last) {
+                    if (!writer->Write(*s)) return Status::OK; // the client went away
+                    last = now;
+                }
+                if (terminal(s->state())) return Status::OK;
+                if (ctx->IsCancelled()) return Status::CANCELLED;
+                seen = c_.store().wait_for_change(seen, 1000);
             }
-            if (terminal(s->state())) return Status::OK;
-            if (ctx->IsCancelled()) return Status::CANCELLED;
-            seen = c_.store().wait_for_change(seen, 1000);
-        }
+        });
     }
 
-    Status CancelJob(ServerContext*, const v1::CancelJobRequest* req,
+    Status CancelJob(ServerContext* ctx, const v1::CancelJobRequest* req,
                      v1::CancelJobResponse* resp) override {
-        RpcTimer timer(c_.rpc_counters(), Rpc::kCancelJob);
-        auto s = c_.store().cancel_job(req->job_id());
-        if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
-        resp->set_state(*s);
-        return Status::OK;
+        return guarded(c_, ctx, wire::Role::kClient, "CancelJob", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kCancelJob);
+            auto s = c_.store().cancel_job(req->job_id());
+            if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+            resp->set_state(*s);
+            return Status::OK;
+        });
     }
 
-    Status FetchOutput(ServerContext*, const v1::FetchOutputRequest* req,
+    Status FetchOutput(ServerContext* ctx, const v1::FetchOutputRequest* req,
                        grpc::ServerWriter<v1::Chunk>* writer) override {
-        auto s = c_.store().job_status(req->job_id(), true);
-        if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
-        for (const v1::FrameStatus& f : s->frames()) {
-            if (f.frame() != req->frame()) continue;
-            if (!f.written())
-                return Status(StatusCode::FAILED_PRECONDITION,
-                              "frame " + std::to_string(f.frame()) + " is not finished");
-            const fs::path path = fs::path(c_.options().output_root) / f.output();
-            if (!fs::exists(path))
-                return Status(StatusCode::NOT_FOUND, path.string() + ": missing");
-            v1::Chunk chunk;
-            if (!wire::stream_file(path.string(), [&](const char* d, size_t n) {
-                    chunk.set_data(d, n);
-                    return writer->Write(chunk);
-                }))
-                return Status(StatusCode::UNAVAILABLE, path.string() + ": streaming failed");
-            return Status::OK;
-        }
-        return Status(StatusCode::NOT_FOUND,
-                      "job '" + req->job_id() + "' has no frame " + std::to_string(req->frame()));
+        return guarded(c_, ctx, wire::Role::kClient, "FetchOutput", [&]() -> Status {
+            auto s = c_.store().job_status(req->job_id(), true);
+            if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+            for (const v1::FrameStatus& f : s->frames()) {
+                if (f.frame() != req->frame()) continue;
+                if (!f.written())
+                    return Status(StatusCode::FAILED_PRECONDITION,
+                                  "frame " + std::to_string(f.frame()) + " is not finished");
+                const fs::path path = fs::path(c_.options().output_root) / f.output();
+                if (!fs::exists(path))
+                    return Status(StatusCode::NOT_FOUND, path.string() + ": missing");
+                v1::Chunk chunk;
+                if (!wire::stream_file(path.string(), [&](const char* d, size_t n) {
+                        chunk.set_data(d, n);
+                        return writer->Write(chunk);
+                    }))
+                    return Status(StatusCode::UNAVAILABLE, path.string() + ": streaming failed");
+                return Status::OK;
+            }
+            return Status(StatusCode::NOT_FOUND, "job '" + req->job_id() + "' has no frame " +
+                                                     std::to_string(req->frame()));
+        });
     }
 
 private:

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <random>
 #include <sstream>
+#include <tuple>
 
 namespace umbra::coord {
 
@@ -68,6 +69,13 @@ CREATE TABLE IF NOT EXISTS workers(
   registered REAL, last_seen REAL, tasks_done INTEGER NOT NULL DEFAULT 0,
   failures INTEGER NOT NULL DEFAULT 0);
 CREATE TABLE IF NOT EXISTS blobs(sha256 TEXT PRIMARY KEY, size INTEGER NOT NULL, added REAL);
+CREATE TABLE IF NOT EXISTS job_worker_failures(
+  job_id TEXT NOT NULL REFERENCES jobs(id), worker_name TEXT NOT NULL,
+  failures INTEGER NOT NULL DEFAULT 0, PRIMARY KEY(job_id, worker_name));
+CREATE TABLE IF NOT EXISTS job_notes(
+  id INTEGER PRIMARY KEY, job_id TEXT NOT NULL REFERENCES jobs(id), time REAL NOT NULL,
+  note TEXT NOT NULL);
+CREATE INDEX IF NOT EXISTS job_notes_by_job ON job_notes(job_id, id);
 )";
 
 bool terminal(int s) {
@@ -76,7 +84,7 @@ bool terminal(int s) {
 
 } // namespace
 
-JobStore::JobStore(const std::string& path) : db_(path) {
+JobStore::JobStore(const std::string& path, StorePolicy policy) : policy_(policy), db_(path) {
     db_.exec(kSchema);
 }
 
@@ -177,6 +185,10 @@ v1::JobStatus JobStore::status_locked(Statement& r, bool with_frames) {
             fs->set_output(f.text(4));
         }
     }
+    auto n = db_.prepare("SELECT note FROM (SELECT id, note FROM job_notes WHERE job_id = ? "
+                         "ORDER BY id DESC LIMIT 20) ORDER BY id");
+    n.bind(1, js.job_id());
+    while (n.step()) js.add_notes(n.text(0));
     return js;
 }
 
@@ -292,7 +304,10 @@ std::optional<Lease> JobStore::lease_task(const std::string& worker_id, double l
     auto r = db_.prepare(
         "SELECT t.id, t.job_id, t.frame, t.x0, t.y0, t.x1, t.y1, t.s0, t.s1 FROM tasks t "
         "JOIN jobs j ON j.id = t.job_id WHERE t.state = 0 AND j.state IN (1, 2) "
+        "AND t.job_id NOT IN (SELECT f.job_id FROM job_worker_failures f JOIN workers w "
+        "ON w.name = f.worker_name WHERE w.id = ? AND f.failures >= ?) "
         "ORDER BY j.priority DESC, j.seq ASC, t.id ASC LIMIT 1");
+    r.bind(1, worker_id).bind(2, int64_t(policy_.max_worker_failures));
     if (!r.step()) {
         tx.commit();
         return std::nullopt;
@@ -364,11 +379,17 @@ CompleteOutcome JobStore::complete_task(int64_t task_id, const std::string& leas
     const int state = int(r.i64(0)), job_state = int(r.i64(5));
     const std::string job_id = r.text(1), worker = r.text(3);
     const int frame = int(r.i64(2));
-    // A result for a task that was re-queued (its lease expired) is still the right pixels:
-    // tiles are deterministic. Only a task already done, or dropped with its job, refuses it.
+    const std::string current_lease = r.text(4);
+    // The first valid result wins: a later one (a retried upload, a slow worker) is dropped.
     if (state == int(TaskState::Done) || state == int(TaskState::Dropped) || terminal(job_state))
         return out;
-    (void)lease_id;
+    // Only the lease holder may complete: after an expiry the task belongs to the queue or to
+    // another worker, whose result will count.
+    if (state != int(TaskState::Leased) || current_lease != lease_id) {
+        out.stale = true;
+        return out;
+    }
+    r.reset();
     db_.prepare("UPDATE tasks SET state = 2, spool = ?, lease_id = '' WHERE id = ?")
         .bind(1, spool_path)
         .bind(2, task_id)
@@ -393,18 +414,54 @@ CompleteOutcome JobStore::complete_task(int64_t task_id, const std::string& leas
 }
 
 void JobStore::fail_task(int64_t task_id, const std::string& lease_id, const std::string& worker_id,
-                         const std::string& error, bool released, int max_attempts) {
+                         const std::string& error, bool released) {
     std::lock_guard<std::mutex> l(mu_);
     Transaction tx(db_);
-    auto r = db_.prepare("SELECT state, attempts, job_id, frame, x0, y0 FROM tasks "
-                         "WHERE id = ? AND lease_id = ?");
+    auto r = db_.prepare("SELECT state FROM tasks WHERE id = ? AND lease_id = ?");
     r.bind(1, task_id).bind(2, lease_id);
     if (!r.step() || r.i64(0) != int64_t(TaskState::Leased)) return;
-    const int attempts = int(r.i64(1)) + (released ? 0 : 1);
-    const std::string job_id = r.text(2);
+    r.reset();
+    if (released)
+        db_.prepare("UPDATE tasks SET state = 0, lease_id = '', worker_id = '' WHERE id = ?")
+            .bind(1, task_id)
+            .run();
+    else
+        count_failure_locked(task_id, worker_id, error);
+    tx.commit();
+    changed();
+}
+
+int JobStore::requeue_expired() {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    auto r = db_.prepare("SELECT t.id, t.worker_id, COALESCE(w.name, t.worker_id) FROM tasks t "
+                         "LEFT JOIN workers w ON w.id = t.worker_id "
+                         "WHERE t.state = 1 AND t.deadline < ?");
+    r.bind(1, unix_now());
+    std::vector<std::tuple<int64_t, std::string, std::string>> expired;
+    while (r.step()) expired.emplace_back(r.i64(0), r.text(1), r.text(2));
+    r.reset();
+    for (const auto& [task, worker, name] : expired)
+        count_failure_locked(task, worker,
+                             "its lease expired on worker " + name +
+                                 " (the worker was killed, hung or lost the network)");
+    tx.commit();
+    if (!expired.empty()) changed();
+    return int(expired.size());
+}
+
+void JobStore::count_failure_locked(int64_t task_id, const std::string& worker_id,
+                                    const std::string& error) {
+    auto r = db_.prepare("SELECT t.attempts, t.job_id, t.frame, t.x0, t.y0, "
+                         "COALESCE(w.name, t.worker_id) FROM tasks t "
+                         "LEFT JOIN workers w ON w.id = ? WHERE t.id = ?");
+    r.bind(1, worker_id).bind(2, task_id);
+    if (!r.step()) return;
+    const int attempts = int(r.i64(0)) + 1;
+    const std::string job_id = r.text(1), worker_name = r.text(5);
     const std::string where = "task " + std::to_string(task_id) + " (frame " +
-                              std::to_string(r.i64(3)) + ", tile at " + std::to_string(r.i64(4)) +
-                              "," + std::to_string(r.i64(5)) + ")";
+                              std::to_string(r.i64(2)) + ", tile at " + std::to_string(r.i64(3)) +
+                              "," + std::to_string(r.i64(4)) + ")";
     r.reset();
     db_.prepare("UPDATE tasks SET state = 0, lease_id = '', worker_id = '', attempts = ?, "
                 "error = ? WHERE id = ?")
@@ -412,28 +469,37 @@ void JobStore::fail_task(int64_t task_id, const std::string& lease_id, const std
         .bind(2, error)
         .bind(3, task_id)
         .run();
-    if (!released)
-        db_.prepare("UPDATE workers SET failures = failures + 1 WHERE id = ?")
-            .bind(1, worker_id)
-            .run();
+    db_.prepare("UPDATE workers SET failures = failures + 1 WHERE id = ?").bind(1, worker_id).run();
+    db_.prepare("INSERT INTO job_worker_failures(job_id, worker_name, failures) VALUES(?, ?, 1) "
+                "ON CONFLICT(job_id, worker_name) DO UPDATE SET failures = failures + 1")
+        .bind(1, job_id)
+        .bind(2, worker_name)
+        .run();
+    auto f = db_.prepare(
+        "SELECT failures FROM job_worker_failures WHERE job_id = ? AND worker_name = ?");
+    f.bind(1, job_id).bind(2, worker_name);
+    const int worker_failures = f.step() ? int(f.i64(0)) : 0;
+    f.reset();
     // The job fails in the same transaction: there is no moment where the task is queued again.
-    if (!released && attempts >= max_attempts)
+    if (attempts >= policy_.max_attempts) {
         end_job_locked(job_id, v1::JOB_FAILED,
-                       where + " failed " + std::to_string(attempts) +
-                           " times; last error from worker " + worker_id + ": " + error);
-    tx.commit();
-    changed();
+                       where + " failed " + std::to_string(attempts) + " times; last: worker " +
+                           worker_name + ": " + error);
+        return;
+    }
+    add_note_locked(job_id, where + " attempt " + std::to_string(attempts) + " failed on worker " +
+                                worker_name + ": " + error + "; retrying");
+    if (worker_failures == policy_.max_worker_failures)
+        add_note_locked(job_id, "worker " + worker_name + " is kept off this job after " +
+                                    std::to_string(worker_failures) + " failed tasks");
 }
 
-int JobStore::requeue_expired() {
-    std::lock_guard<std::mutex> l(mu_);
-    db_.prepare("UPDATE tasks SET state = 0, lease_id = '', worker_id = '' "
-                "WHERE state = 1 AND deadline < ?")
-        .bind(1, unix_now())
+void JobStore::add_note_locked(const std::string& job_id, const std::string& note) {
+    db_.prepare("INSERT INTO job_notes(job_id, time, note) VALUES(?, ?, ?)")
+        .bind(1, job_id)
+        .bind(2, unix_now())
+        .bind(3, note)
         .run();
-    const int n = int(db_.changes());
-    if (n) changed();
-    return n;
 }
 
 std::vector<FrameRef> JobStore::frames_to_merge() {

@@ -38,12 +38,23 @@ struct FrameRef {
 
 struct CompleteOutcome {
     bool accepted = false;
+    bool stale = false;       // the lease is no longer the task's
     bool frame_ready = false; // the frame's last task just landed
+};
+
+// How faults are counted (SPEC §5 "Faults").
+struct StorePolicy {
+    // A task that fails this many times (a worker's error, or its lease expiring: a killed or
+    // hung worker) fails its job with the last error.
+    int max_attempts = 3;
+    // A worker (by name: a restarted process keeps it) that failed this many of a job's tasks
+    // gets no more of them, so one broken or crash-looping machine cannot fail or drain a job.
+    int max_worker_failures = 2;
 };
 
 class JobStore {
 public:
-    explicit JobStore(const std::string& path);
+    explicit JobStore(const std::string& path, StorePolicy policy = {});
 
     std::string create_job(const v1::JobSpec& spec, const std::string& scene,
                            const std::string& shared_root, const std::vector<v1::Asset>& assets,
@@ -61,12 +72,17 @@ public:
                    double lease_seconds);
     // The task's rectangle and job, for validating an upload; nullopt if unknown.
     std::optional<std::pair<std::string, TileTask>> task_info(int64_t task_id);
+    // The first valid result wins; a later one for a finished task is dropped (accepted = false);
+    // one from a lease that is no longer the task's (expired and re-queued, or re-leased) is
+    // refused: `stale` is set and nothing changes.
     CompleteOutcome complete_task(int64_t task_id, const std::string& lease_id,
                                   const std::string& spool_path,
                                   const std::vector<uint32_t>& disabled_layers);
-    // Counts an attempt (unless `released`) and fails the job after `max_attempts`.
+    // Counts an attempt (unless `released`: the worker handed it back unrendered) and fails the
+    // job after policy.max_attempts.
     void fail_task(int64_t task_id, const std::string& lease_id, const std::string& worker_id,
-                   const std::string& error, bool released, int max_attempts);
+                   const std::string& error, bool released);
+    // Leases past their deadline go back to the queue, each counted as a failed attempt.
     int requeue_expired();
 
     std::vector<FrameRef> frames_to_merge();
@@ -94,6 +110,12 @@ public:
 private:
     void changed();
     bool end_job_locked(const std::string& job_id, v1::JobState state, const std::string& error);
+    void add_note_locked(const std::string& job_id, const std::string& note);
+    // Counts a failed attempt of a leased task on `worker_id`; fails the job or keeps the worker
+    // off it when the policy says so.
+    void count_failure_locked(int64_t task_id, const std::string& worker_id,
+                              const std::string& error);
+    StorePolicy policy_;
     v1::JobStatus status_locked(Statement& row, bool with_frames);
     std::vector<v1::Asset> assets_locked(const std::string& job_id);
     std::mutex mu_;

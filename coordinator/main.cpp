@@ -22,9 +22,25 @@ int main(int argc, char** argv) {
     app.add_option("--output-root", o.output_root, "Folder the jobs' output patterns are under");
     app.add_option("--lease-seconds", o.lease_seconds, "Lease length; heartbeats extend it")
         ->check(CLI::Range(1.0, 86400.0));
+    app.add_option("--max-worker-failures", o.max_worker_failures,
+                   "Failed tasks of one job after which a worker gets no more of that job")
+        ->check(CLI::Range(1, 1000));
     app.add_option("--max-attempts", o.max_attempts, "Failures of one task that fail its job")
         ->check(CLI::Range(1, 100));
     app.add_option("--port-file", o.port_file, "Write the bound gRPC port here once listening");
+    app.add_option("--token-file", o.token_file,
+                   "File holding the token every client and worker call must carry");
+    app.add_option("--client-token-file", o.client_token_file,
+                   "Token for clients (submit, status, ...), instead of --token-file's");
+    app.add_option("--worker-token-file", o.worker_token_file,
+                   "Token for workers, instead of --token-file's");
+    app.add_option("--tls-cert", o.tls_cert, "Serve TLS with this certificate chain (PEM)");
+    app.add_option("--tls-key", o.tls_key, "The TLS certificate's private key (PEM)");
+    app.add_option("--tls-client-ca", o.tls_client_ca,
+                   "Require workers to present a certificate signed by this CA (mutual TLS)");
+    app.add_flag("--insecure", o.insecure,
+                 "Allow listening beyond loopback without a token (anyone reaching the port "
+                 "can submit jobs and results)");
     CLI11_PARSE(app, argc, argv);
     try {
         umbra::coord::Coordinator c(o);

@@ -5,6 +5,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "coordinator/coordinator.h"
+#include "coordinator/rpc_guard.h"
 #include "core/film/tile_codec.h"
 #include "core/io/mapped_file.h"
 #include "proto/wire/channel.h"
@@ -32,126 +33,146 @@ class WorkerServiceImpl final : public v1::WorkerService::Service {
 public:
     explicit WorkerServiceImpl(Coordinator& c) : c_(c) {}
 
-    Status Register(ServerContext*, const v1::RegisterRequest* req,
+    Status Register(ServerContext* ctx, const v1::RegisterRequest* req,
                     v1::RegisterResponse* resp) override {
-        RpcTimer timer(c_.rpc_counters(), Rpc::kRegister);
-        resp->set_worker_id(c_.store().register_worker(req->name(), req->cores(),
-                                                       req->memory_bytes(), req->version()));
-        resp->set_heartbeat_seconds(std::max(1, int(c_.options().lease_seconds / 4)));
-        std::fprintf(stderr, "umbra-coordinator: worker %s registered as %s (%d cores, %s)\n",
-                     req->name().c_str(), resp->worker_id().c_str(), req->cores(),
-                     req->version().c_str());
-        return Status::OK;
+        return guarded(c_, ctx, wire::Role::kWorker, "Register", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kRegister);
+            resp->set_worker_id(c_.store().register_worker(req->name(), req->cores(),
+                                                           req->memory_bytes(), req->version()));
+            resp->set_heartbeat_seconds(std::max(1, int(c_.options().lease_seconds / 4)));
+            std::fprintf(stderr, "umbra-coordinator: worker %s registered as %s (%d cores, %s)\n",
+                         req->name().c_str(), resp->worker_id().c_str(), req->cores(),
+                         req->version().c_str());
+            return Status::OK;
+        });
     }
 
     Status LeaseTask(ServerContext* ctx, const v1::LeaseTaskRequest* req,
                      v1::LeaseTaskResponse* resp) override {
-        if (!c_.store().worker_known(req->worker_id()))
-            return Status(StatusCode::UNAUTHENTICATED, "unknown worker; register first");
-        const auto until = std::chrono::steady_clock::now() +
-                           std::chrono::milliseconds(std::min<uint32_t>(req->wait_ms(), 10000));
-        std::optional<Lease> lease;
-        for (;;) {
-            // Waiting is not the farm's cost; only the attempts are timed.
-            const uint64_t seen = c_.store().changes();
-            {
-                RpcTimer timer(c_.rpc_counters(), Rpc::kLease);
-                lease = c_.store().lease_task(req->worker_id(), c_.options().lease_seconds);
+        return guarded(c_, ctx, wire::Role::kWorker, "LeaseTask", [&]() -> Status {
+            if (!c_.store().worker_known(req->worker_id()))
+                return Status(StatusCode::NOT_FOUND,
+                              "unknown worker " + req->worker_id() + "; register again");
+            const auto until = std::chrono::steady_clock::now() +
+                               std::chrono::milliseconds(std::min<uint32_t>(req->wait_ms(), 10000));
+            std::optional<Lease> lease;
+            for (;;) {
+                // Waiting is not the farm's cost; only the attempts are timed.
+                const uint64_t seen = c_.store().changes();
+                {
+                    RpcTimer timer(c_.rpc_counters(), Rpc::kLease);
+                    lease = c_.store().lease_task(req->worker_id(), c_.options().lease_seconds);
+                }
+                if (lease || ctx->IsCancelled() || c_.stopping() ||
+                    std::chrono::steady_clock::now() >= until)
+                    break;
+                c_.store().wait_for_change(seen, 200);
             }
-            if (lease || ctx->IsCancelled() || c_.stopping() ||
-                std::chrono::steady_clock::now() >= until)
-                break;
-            c_.store().wait_for_change(seen, 200);
-        }
-        if (!lease) return Status::OK; // granted = false
-        if (ctx->IsCancelled()) {
-            // The worker gave up on the call (it is shutting down): the task goes straight back.
-            c_.store().fail_task(lease->task_id, lease->lease_id, req->worker_id(), "lease unused",
-                                 true, c_.options().max_attempts);
-            return Status(StatusCode::CANCELLED, "the call was cancelled");
-        }
-        resp->set_granted(true);
-        resp->set_task_id(lease->task_id);
-        resp->set_lease_id(lease->lease_id);
-        resp->set_lease_seconds(c_.options().lease_seconds);
-        resp->set_job_id(lease->job_id);
-        *resp->mutable_spec() = lease->spec;
-        resp->set_scene(lease->scene);
-        for (const auto& a : lease->assets) *resp->add_assets() = a;
-        resp->set_shared_root(lease->shared_root);
-        wire::to_proto(lease->task, resp->mutable_task());
-        return Status::OK;
+            if (!lease) return Status::OK; // granted = false
+            if (ctx->IsCancelled()) {
+                // The worker gave up on the call (it is shutting down): the task goes straight
+                // back.
+                c_.store().fail_task(lease->task_id, lease->lease_id, req->worker_id(),
+                                     "lease unused", true);
+                return Status(StatusCode::CANCELLED, "the call was cancelled");
+            }
+            resp->set_granted(true);
+            resp->set_task_id(lease->task_id);
+            resp->set_lease_id(lease->lease_id);
+            resp->set_lease_seconds(c_.options().lease_seconds);
+            resp->set_job_id(lease->job_id);
+            *resp->mutable_spec() = lease->spec;
+            resp->set_scene(lease->scene);
+            for (const auto& a : lease->assets) *resp->add_assets() = a;
+            resp->set_shared_root(lease->shared_root);
+            wire::to_proto(lease->task, resp->mutable_task());
+            return Status::OK;
+        });
     }
 
-    Status Heartbeat(ServerContext*, const v1::HeartbeatRequest* req,
+    Status Heartbeat(ServerContext* ctx, const v1::HeartbeatRequest* req,
                      v1::HeartbeatResponse* resp) override {
-        RpcTimer timer(c_.rpc_counters(), Rpc::kHeartbeat);
-        resp->set_keep_going(c_.store().heartbeat(req->worker_id(), req->task_id(), req->lease_id(),
-                                                  c_.options().lease_seconds));
-        return Status::OK;
+        return guarded(c_, ctx, wire::Role::kWorker, "Heartbeat", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kHeartbeat);
+            resp->set_keep_going(c_.store().heartbeat(req->worker_id(), req->task_id(),
+                                                      req->lease_id(), c_.options().lease_seconds));
+            return Status::OK;
+        });
     }
 
-    Status CompleteTask(ServerContext*, grpc::ServerReader<v1::CompleteTaskChunk>* reader,
+    Status CompleteTask(ServerContext* ctx, grpc::ServerReader<v1::CompleteTaskChunk>* reader,
                         v1::CompleteTaskResponse* resp) override {
-        // Receiving counts too: on loopback it is the copy through gRPC into the spool.
-        RpcTimer timer(c_.rpc_counters(), Rpc::kComplete);
-        v1::CompleteTaskChunk msg;
-        if (!reader->Read(&msg) || !msg.has_header())
-            return Status(StatusCode::INVALID_ARGUMENT, "CompleteTask: the first message must be "
-                                                        "the header");
-        const v1::CompleteTaskHeader h = msg.header();
-        if (h.size() > kMaxTileBytes)
-            return Status(StatusCode::RESOURCE_EXHAUSTED, "tile result larger than 2 GiB");
-        const auto info = c_.store().task_info(h.task_id());
-        if (!info) return Status(StatusCode::NOT_FOUND, "no task " + std::to_string(h.task_id()));
-        // One spool file per lease: a duplicate upload never touches the accepted copy.
-        std::string lease = h.lease_id();
-        for (char& ch : lease)
-            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-        const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
-                                       std::to_string(h.task_id()) + "." + lease + ".tile";
-        wire::VerifiedFileWriter out(final_path, false);
-        if (Status s = wire::receive_chunks(*reader, msg, out, h.size()); !s.ok()) return s;
-        // Before it counts, the spooled result must decode and be this task's tile. Not fsynced:
-        // it survives a killed coordinator, and a restart re-checks spooled tiles (power loss
-        // costs a re-render, never a corrupt frame).
-        const TileTask& want = info->second;
-        wire::VerifiedFileWriter::CommitOptions commit;
-        commit.durable = false;
-        commit.check = [&](const std::string& path) -> std::string {
-            try {
-                const MappedFile bytes(path);
-                TileResult tile;
-                std::string err;
-                if (!decode_tile(bytes.data(), bytes.size(), &tile, &err)) return err;
-                if (!same_tile(tile.task, want)) return "the result is for another tile";
-                return "";
-            } catch (const std::exception& e) {
-                return e.what();
-            }
-        };
-        if (!out.commit("", int64_t(h.size()), commit))
-            return Status(StatusCode::INVALID_ARGUMENT, "task " + std::to_string(h.task_id()) +
-                                                            ": bad tile result: " + out.error());
-        const std::vector<uint32_t> disabled(h.disabled_layers().begin(),
-                                             h.disabled_layers().end());
-        const CompleteOutcome o =
-            c_.store().complete_task(h.task_id(), h.lease_id(), final_path, disabled);
-        resp->set_accepted(o.accepted);
-        if (!o.accepted) std::remove(final_path.c_str()); // a duplicate: harmless, dropped
-        if (o.frame_ready) c_.frame_ready(info->first, want.frame);
-        return Status::OK;
+        return guarded(c_, ctx, wire::Role::kWorker, "CompleteTask", [&]() -> Status {
+            // Receiving counts too: on loopback it is the copy through gRPC into the spool.
+            RpcTimer timer(c_.rpc_counters(), Rpc::kComplete);
+            v1::CompleteTaskChunk msg;
+            if (!reader->Read(&msg) || !msg.has_header())
+                return Status(StatusCode::INVALID_ARGUMENT,
+                              "CompleteTask: the first message must be "
+                              "the header");
+            const v1::CompleteTaskHeader h = msg.header();
+            if (h.size() > kMaxTileBytes)
+                return Status(StatusCode::RESOURCE_EXHAUSTED, "tile result larger than 2 GiB");
+            const auto info = c_.store().task_info(h.task_id());
+            if (!info)
+                return Status(StatusCode::NOT_FOUND, "no task " + std::to_string(h.task_id()));
+            // One spool file per lease: a duplicate upload never touches the accepted copy.
+            std::string lease = h.lease_id();
+            for (char& ch : lease)
+                if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+            const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
+                                           std::to_string(h.task_id()) + "." + lease + ".tile";
+            wire::VerifiedFileWriter out(final_path, false);
+            if (Status s = wire::receive_chunks(*reader, msg, out, h.size()); !s.ok()) return s;
+            // Before it counts, the spooled result must decode and be this task's tile. Not
+            // fsynced: it survives a killed coordinator, and a restart re-checks spooled tiles
+            // (power loss costs a re-render, never a corrupt frame).
+            const TileTask& want = info->second;
+            wire::VerifiedFileWriter::CommitOptions commit;
+            commit.durable = false;
+            commit.check = [&](const std::string& path) -> std::string {
+                try {
+                    const MappedFile bytes(path);
+                    TileResult tile;
+                    std::string err;
+                    if (!decode_tile(bytes.data(), bytes.size(), &tile, &err)) return err;
+                    if (!same_tile(tile.task, want)) return "the result is for another tile";
+                    return "";
+                } catch (const std::exception& e) {
+                    return e.what();
+                }
+            };
+            if (!out.commit("", int64_t(h.size()), commit))
+                return Status(StatusCode::INVALID_ARGUMENT,
+                              "task " + std::to_string(h.task_id()) +
+                                  ": bad tile result: " + out.error());
+            const std::vector<uint32_t> disabled(h.disabled_layers().begin(),
+                                                 h.disabled_layers().end());
+            const CompleteOutcome o =
+                c_.store().complete_task(h.task_id(), h.lease_id(), final_path, disabled);
+            if (!o.accepted) std::remove(final_path.c_str()); // a duplicate: harmless, dropped
+            if (o.stale)
+                return Status(StatusCode::FAILED_PRECONDITION,
+                              "task " + std::to_string(h.task_id()) + ": lease " + h.lease_id() +
+                                  " is no longer held (it expired and the task was re-queued)");
+            resp->set_accepted(o.accepted);
+            if (o.frame_ready) c_.frame_ready(info->first, want.frame);
+            return Status::OK;
+        });
     }
 
-    Status FailTask(ServerContext*, const v1::FailTaskRequest* req,
+    Status FailTask(ServerContext* ctx, const v1::FailTaskRequest* req,
                     v1::FailTaskResponse*) override {
-        RpcTimer timer(c_.rpc_counters(), Rpc::kFail);
-        c_.store().fail_task(req->task_id(), req->lease_id(), req->worker_id(), req->error(),
-                             req->released(), c_.options().max_attempts);
-        if (!req->released())
-            std::fprintf(stderr, "umbra-coordinator: task %lld failed on %s: %s\n",
-                         (long long)req->task_id(), req->worker_id().c_str(), req->error().c_str());
-        return Status::OK;
+        return guarded(c_, ctx, wire::Role::kWorker, "FailTask", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kFail);
+            c_.store().fail_task(req->task_id(), req->lease_id(), req->worker_id(), req->error(),
+                                 req->released());
+            if (!req->released())
+                std::fprintf(stderr, "umbra-coordinator: task %lld failed on %s: %s\n",
+                             (long long)req->task_id(), req->worker_id().c_str(),
+                             req->error().c_str());
+            return Status::OK;
+        });
     }
 
 private:

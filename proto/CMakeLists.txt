@@ -16,7 +16,7 @@ foreach(name ${PROTO_FILES})
   list(APPEND PROTO_SRCS ${out}.pb.cc ${out}.grpc.pb.cc)
 endforeach()
 
-add_library(umbra_proto STATIC ${PROTO_SRCS} wire/sha256.cpp wire/channel.cpp wire/spec_convert.cpp
+add_library(umbra_proto STATIC ${PROTO_SRCS} wire/sha256.cpp wire/channel.cpp wire/security.cpp wire/spec_convert.cpp
   wire/verified_file.cpp)
 # Generated code is not ours to fix; its warnings would drown ours.
 set_source_files_properties(${PROTO_SRCS} PROPERTIES COMPILE_OPTIONS "-w")

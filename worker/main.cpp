@@ -21,7 +21,16 @@ int main(int argc, char** argv) {
     app.add_option("--cache", o.cache_dir, "Local asset cache folder");
     app.add_option("--cache-size", cache_gb, "Asset cache bound in GB")
         ->check(CLI::Range(0.0, 1e6));
-    app.add_option("--name", o.name, "Worker name shown by the coordinator (default host:pid)");
+    app.add_option("--name", o.name,
+                   "Worker name: its identity for the coordinator's fault counting (default: the "
+                   "host name)");
+    app.add_option("--token-file", o.token_file, "File holding the coordinator's worker token")
+        ->envname("UMBRA_TOKEN_FILE");
+    app.add_option("--tls-ca", o.tls_ca, "Speak TLS; verify the coordinator against this CA");
+    app.add_option("--tls-cert", o.tls_cert, "This worker's certificate (PEM), for mutual TLS");
+    app.add_option("--tls-key", o.tls_key, "The worker certificate's key (PEM)");
+    app.add_option("--tls-server-name", o.tls_server_name,
+                   "Verify the coordinator's certificate for this name instead of the host's");
     app.add_option("--max-tasks", o.max_tasks, "Exit after this many tasks (0: never)")
         ->check(CLI::NonNegativeNumber);
     CLI11_PARSE(app, argc, argv);

@@ -36,6 +36,16 @@ uint64_t memory_bytes() {
     return pages > 0 && size > 0 ? uint64_t(pages) * uint64_t(size) : 0;
 }
 
+wire::ClientSecurity client_security(const WorkerOptions& o) {
+    wire::ClientSecurity sec;
+    if (!o.token_file.empty()) sec.token = wire::read_token_file(o.token_file);
+    sec.tls_ca = o.tls_ca;
+    sec.tls_cert = o.tls_cert;
+    sec.tls_key = o.tls_key;
+    sec.tls_server_name = o.tls_server_name;
+    return sec;
+}
+
 // The scene of one (job, frame), kept between that frame's tasks: reloading a 1 GB VDB per tile
 // would dwarf the render.
 struct LoadedFrame {
@@ -47,7 +57,7 @@ struct LoadedFrame {
 class Worker {
 public:
     Worker(const WorkerOptions& o, const std::atomic<bool>& stop)
-        : o_(o), stop_(stop), channel_(wire::make_channel(o.coordinator)),
+        : o_(o), stop_(stop), channel_(wire::make_channel(o.coordinator, client_security(o))),
           workers_(v1::WorkerService::NewStub(channel_)),
           assets_(v1::AssetService::NewStub(channel_)), cache_(o.cache_dir, o.cache_bytes),
           uploads_([this](PendingResult& r) { send_result(r); }) {
@@ -56,7 +66,7 @@ public:
     }
 
     int run() {
-        if (!register_self()) return stop_ ? 0 : 1;
+        if (!register_self()) return stop_ && !refused_ ? 0 : 1;
         // SIGTERM must not wait out a long-polling lease call: cancel it.
         std::thread stop_watch([this] {
             while (!stop_ && !finished_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -99,8 +109,12 @@ private:
                 break;
             }
             if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
+                log("umbra-worker: error: the coordinator refused us: %s%s\n", s.error_message());
+                return 1;
+            }
+            if (s.error_code() == grpc::StatusCode::NOT_FOUND) {
                 // The coordinator lost us (a fresh store): register again.
-                if (!register_self()) return stop_ ? 0 : 1;
+                if (!register_self()) return stop_ && !refused_ ? 0 : 1;
                 continue;
             }
             if (!s.ok()) {
@@ -126,8 +140,9 @@ private:
     bool register_self() {
         char host[256] = {0};
         ::gethostname(host, sizeof host - 1);
-        const std::string name =
-            o_.name.empty() ? std::string(host) + ":" + std::to_string(::getpid()) : o_.name;
+        // The name is the worker's identity for the coordinator's fault counting: a restarted
+        // (or crash-looping) process on the same machine keeps it.
+        const std::string name = o_.name.empty() ? std::string(host) : o_.name;
         double wait = 0.2;
         while (!stop_) {
             v1::RegisterRequest req;
@@ -144,6 +159,11 @@ private:
                 heartbeat_seconds_ = std::max(1, resp.heartbeat_seconds());
                 log("umbra-worker: registered as %s with %s\n", id_, o_.coordinator);
                 return true;
+            }
+            if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
+                log("umbra-worker: error: %s refused us: %s\n", o_.coordinator, s.error_message());
+                refused_ = true;
+                return false;
             }
             log("umbra-worker: cannot register with %s: %s; retrying\n", o_.coordinator,
                 s.error_message());
@@ -308,7 +328,10 @@ private:
             s = stream_result(r, bytes);
             if (s.error_code() != grpc::StatusCode::UNAVAILABLE) break;
         }
-        if (s.ok()) return;
+        if (s.ok()) {
+            log("umbra-worker: task %s done (%s)\n", std::to_string(r.task_id), r.lease_id);
+            return;
+        }
         const std::string error = "uploading the result failed: " + s.error_message();
         log("umbra-worker: %s%s\n", error);
         if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
@@ -352,6 +375,7 @@ private:
     std::mutex lease_ctx_mu_;
     grpc::ClientContext* lease_ctx_ = nullptr; // the lease call in flight, if any
     std::atomic<bool> finished_{false};
+    bool refused_ = false; // the coordinator refused our token or certificate
     UploadQueue uploads_; // last member: destroyed first, sending what it holds
 };
 

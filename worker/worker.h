@@ -10,7 +10,9 @@ namespace umbra::worker {
 
 struct WorkerOptions {
     std::string coordinator = "127.0.0.1:7878";
-    int threads = 0; // 0: all cores
+    std::string token_file;                                 // the coordinator's worker token
+    std::string tls_ca, tls_cert, tls_key, tls_server_name; // TLS; cert + key for mutual TLS
+    int threads = 0;                                        // 0: all cores
     std::string cache_dir = "umbra-cache";
     uint64_t cache_bytes = uint64_t(20) << 30;
     std::string name;

@@ -5,6 +5,8 @@
 #include <memory>
 #include <string>
 
+#include "proto/wire/security.h"
+
 namespace grpc {
 class Channel;
 class ServerBuilder;
@@ -19,8 +21,10 @@ constexpr size_t kChunkBytes = 1 << 20;
 // Largest single message accepted: a chunk plus its envelope, or a job with many assets.
 constexpr int kMaxMessageBytes = 16 << 20;
 
-// An insecure channel to HOST:PORT with Umbra's limits (TLS and tokens: see docs/farm.md).
-std::shared_ptr<grpc::Channel> make_channel(const std::string& target);
+// A channel to HOST:PORT with Umbra's message limits, and `security` (token, TLS) applied to
+// every call made on it.
+std::shared_ptr<grpc::Channel> make_channel(const std::string& target,
+                                            const ClientSecurity& security = {});
 void configure_server(grpc::ServerBuilder& builder);
 // Streams a file in kChunkBytes pieces through `write(data, size)`; false if the file cannot be
 // read or `write` refuses (the peer went away).
