@@ -252,6 +252,21 @@ int run_cancel(const FarmArgs& a) {
     return 0;
 }
 
+int run_retry(const FarmArgs& a) {
+    auto stub = v1::JobService::NewStub(connect(a));
+    grpc::ClientContext ctx;
+    wire::set_deadline(ctx, 30);
+    v1::RetryJobRequest req;
+    req.set_job_id(a.job);
+    v1::RetryJobResponse resp;
+    const grpc::Status s = stub->RetryJob(&ctx, req, &resp);
+    if (!s.ok()) return rpc_fail("retry", s, a.coordinator);
+    std::printf("%s running again: %d tasks queued, finished tiles kept\n", a.job.c_str(),
+                resp.tasks_queued());
+    if (!a.wait) return 0;
+    return watch_job(a, a.job, a.quiet);
+}
+
 int run_fetch(const FarmArgs& a) {
     auto stub = v1::JobService::NewStub(connect(a));
     v1::JobStatus st;
@@ -367,6 +382,15 @@ void add_farm_commands(CLI::App& app) {
     add_coordinator_option(cancel, *a);
     cancel->final_callback(
         [a] { throw CLI::RuntimeError(guarded_command([&] { return run_cancel(*a); })); });
+
+    CLI::App* retry = app.add_subcommand(
+        "retry", "Run a failed or cancelled job again, keeping the tiles it finished");
+    retry->add_option("job", a->job, "Job id")->required();
+    add_coordinator_option(retry, *a);
+    retry->add_flag("--wait", a->wait, "Follow the job to its end; non-zero exit unless done");
+    retry->add_flag("-q,--quiet", a->quiet, "No progress bar");
+    retry->final_callback(
+        [a] { throw CLI::RuntimeError(guarded_command([&] { return run_retry(*a); })); });
 
     CLI::App* fetch = app.add_subcommand("fetch", "Download a job's finished frames into DIR");
     fetch->add_option("job", a->job, "Job id")->required();

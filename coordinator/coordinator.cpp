@@ -54,7 +54,20 @@ Coordinator::Coordinator(CoordinatorOptions options) : opts_(std::move(options))
                                         StorePolicy{opts_.max_attempts, opts_.max_worker_failures});
     merger_ = std::make_unique<FrameMerger>(*this);
     // After a restart: frames whose tiles all landed but whose EXR was not written yet.
+    merge_ready_frames();
+}
+
+void Coordinator::merge_ready_frames() {
     for (const FrameRef& f : store_->frames_to_merge()) merger_->enqueue(f.job_id, f.frame);
+}
+
+void Coordinator::remove_cancelled_spool() {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(spool_dir(), ec)) {
+        if (!e.is_directory()) continue;
+        const auto state = store_->job_state(e.path().filename().string());
+        if (!state || *state == v1::JOB_CANCELLED) fs::remove_all(e.path(), ec);
+    }
 }
 
 Coordinator::~Coordinator() {
@@ -77,11 +90,13 @@ int Coordinator::start() {
     server_ = builder.BuildAndStart();
     if (!server_ || port == 0) throw std::runtime_error("cannot listen on " + opts_.listen);
     sweeper_ = std::thread([this] {
+        uint64_t sweeps = 0;
         while (!stopping_) {
             const int n = store_->requeue_expired();
             if (n)
                 std::fprintf(stderr, "umbra-coordinator: %d expired lease%s re-queued\n", n,
                              n == 1 ? "" : "s");
+            if (++sweeps % 10 == 0) remove_cancelled_spool();
             for (int i = 0; i < 10 && !stopping_; ++i)
                 std::this_thread::sleep_for(std::chrono::milliseconds(100));
         }

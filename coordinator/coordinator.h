@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "coordinator/frame_merger.h"
 #include "coordinator/job_store.h"
@@ -32,7 +33,9 @@ struct CoordinatorOptions {
     std::string client_token_file; // overrides token_file for clients (submit, status, ...)
     std::string worker_token_file; // overrides token_file for workers
     std::string tls_cert, tls_key, tls_client_ca;
-    bool insecure = false; // allows a non-loopback --listen without any token
+    bool insecure = false;
+    // Folders `umbra submit --shared` jobs may read in place; none: shared mode refused.
+    std::vector<std::string> shared_roots; // allows a non-loopback --listen without any token
 };
 
 class Coordinator {
@@ -53,6 +56,11 @@ public:
     std::string blob_path(const std::string& sha256) const;
     std::string spool_dir() const { return opts_.data_dir + "/spool"; }
     void frame_ready(const std::string& job_id, int frame) { merger_->enqueue(job_id, frame); }
+    // Queues every frame whose tiles have all landed but which is not written (start, retry).
+    void merge_ready_frames();
+    // Removes the spooled tiles of cancelled jobs (at cancel, and by the sweeper for uploads
+    // that were in flight when the job was cancelled).
+    void remove_cancelled_spool();
     // Time spent in each RPC's handler (/metrics, the farm-overhead benchmark).
     RpcCounters& rpc_counters() { return rpc_counters_; }
 

@@ -63,7 +63,9 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
     const auto start = std::chrono::steady_clock::now();
     const uint64_t cpu_start = thread_cpu_micros();
     const std::optional<Lease> job = c_.store().job_info(job_id);
-    if (!job) return;
+    const auto state = c_.store().job_state(job_id);
+    // A job cancelled or failed meanwhile is not written (a retry queues its frames again).
+    if (!job || !state || (*state != v1::JOB_QUEUED && *state != v1::JOB_RUNNING)) return;
     const JobAssets assets = job_assets(c_, *job);
     std::unique_ptr<Scene> scene =
         load_job_frame(assets.scene_path, wire::from_proto(job->spec), frame,
@@ -109,7 +111,8 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
     const auto added = std::chrono::steady_clock::now();
     const uint64_t cpu_added = thread_cpu_micros();
     const std::string rel = c_.store().frame_output(job_id, frame);
-    const std::filesystem::path out = std::filesystem::path(c_.options().output_root) / rel;
+    // Checked again now: a folder on the way may have become a symlink since submission.
+    const std::filesystem::path out = path_inside(c_.options().output_root, rel, "output");
     std::filesystem::create_directories(out.parent_path());
     write_assembled_frame(out.string(), *scene, fb, render_seconds,
                           {{"umbra/scene", job->scene}, {"umbra/job", job_id}});

@@ -18,4 +18,11 @@ struct JobAssets {
 
 JobAssets job_assets(Coordinator& c, const Lease& job);
 
+// `root / relative`, after resolving every symlink that exists on the way, if it stays inside
+// `root` (itself resolved); throws std::runtime_error naming `what` and the path if it does not.
+// Names are checked lexically at submission; this catches a symlinked folder pointing out.
+std::string path_inside(const std::string& root, const std::string& relative, const char* what);
+// True if `path` (resolved) is `root` (resolved) or inside it.
+bool is_inside(const std::string& root, const std::string& path);
+
 } // namespace umbra::coord

@@ -1,8 +1,11 @@
 // JobService: submission (with full validation before anything is queued), status, the progress
 // stream, cancellation and output download.
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <grpcpp/grpcpp.h>
+#include <unistd.h>
 
 #include "coordinator/coordinator.h"
 #include "coordinator/job_paths.h"
@@ -24,6 +27,12 @@ using grpc::StatusCode;
 bool terminal(v1::JobState s) {
     return s == v1::JOB_DONE || s == v1::JOB_FAILED || s == v1::JOB_CANCELLED;
 }
+
+// Bounds on one submission: far beyond real jobs, small enough that a typo or a hostile client
+// cannot make the store or the scheduler do unbounded work.
+constexpr int kMaxAssets = 100000;
+constexpr int64_t kMaxFrames = 100000;
+constexpr int64_t kMaxTasks = 2000000;
 
 class JobServiceImpl final : public v1::JobService::Service {
 public:
@@ -88,7 +97,24 @@ public:
             RpcTimer timer(c_.rpc_counters(), Rpc::kCancelJob);
             auto s = c_.store().cancel_job(req->job_id());
             if (!s) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+            if (*s == v1::JOB_CANCELLED) c_.remove_cancelled_spool();
             resp->set_state(*s);
+            return Status::OK;
+        });
+    }
+
+    Status RetryJob(ServerContext* ctx, const v1::RetryJobRequest* req,
+                    v1::RetryJobResponse* resp) override {
+        return guarded(c_, ctx, wire::Role::kClient, "RetryJob", [&]() -> Status {
+            RpcTimer timer(c_.rpc_counters(), Rpc::kCancelJob);
+            const auto n = c_.store().retry_job(req->job_id());
+            if (!n) return Status(StatusCode::NOT_FOUND, "no job '" + req->job_id() + "'");
+            if (*n < 0)
+                return Status(StatusCode::FAILED_PRECONDITION,
+                              "job '" + req->job_id() + "' has not failed or been cancelled");
+            c_.merge_ready_frames();
+            resp->set_state(v1::JOB_RUNNING);
+            resp->set_tasks_queued(*n);
             return Status::OK;
         });
     }
@@ -155,21 +181,58 @@ private:
             if (!has_scene) return bad("scene '" + req.scene() + "' is not among the assets");
         } else if (!fs::path(job.shared_root).is_absolute()) {
             return bad("shared_root must be an absolute path, got '" + job.shared_root + "'");
+        } else if (const std::string allowed = allowed_shared_root(job.shared_root);
+                   allowed.empty()) {
+            return Status(StatusCode::PERMISSION_DENIED,
+                          c_.options().shared_roots.empty()
+                              ? "this coordinator reads no shared folders (start it with "
+                                "--shared-root DIR to allow submissions with --shared)"
+                              : "shared folder " + job.shared_root +
+                                    " is not inside any of the coordinator's --shared-root "
+                                    "folders");
         }
+        if (req.assets_size() > kMaxAssets)
+            return bad("a job may ship at most " + std::to_string(kMaxAssets) + " assets");
         const JobAssets assets = job_assets(c_, job);
         const auto* map = assets.shared ? nullptr : &assets.map;
         // Full validation: the first frame loads, every frame's assets are there, the spec fits.
         std::unique_ptr<Scene> first =
             load_job_frame(assets.scene_path, spec, spec.first_frame, map, 1, false, job.scene);
         resolve_job_spec(spec, first->frames);
-        list_scene_assets(assets.scene_path, spec.first_frame, spec.last_frame, !assets.shared, map,
-                          job.scene);
+        if (int64_t(spec.last_frame) - spec.first_frame + 1 > kMaxFrames)
+            return bad("frames " + std::to_string(spec.first_frame) + "-" +
+                       std::to_string(spec.last_frame) + ": a job renders at most " +
+                       std::to_string(kMaxFrames) + " frames");
+        const std::vector<SceneAsset> used = list_scene_assets(
+            assets.scene_path, spec.first_frame, spec.last_frame, !assets.shared, map, job.scene);
+        if (assets.shared) {
+            // Read in place: a symlink must not lead out of the allowed folder.
+            const std::string allowed = allowed_shared_root(job.shared_root);
+            if (!is_inside(allowed, assets.scene_path))
+                return bad("scene " + assets.scene_path + " resolves outside the shared folder " +
+                           allowed);
+            for (const SceneAsset& a : used)
+                if (!is_inside(allowed, a.path))
+                    return bad("asset " + a.name + " (" + a.path +
+                               ") resolves outside the shared folder " + allowed +
+                               " (a symlink points out of it)");
+        }
         const std::vector<TileTask> tasks = job_frame_tasks(*first, spec);
+        const int64_t total_tasks =
+            int64_t(tasks.size()) * (int64_t(spec.last_frame) - spec.first_frame + 1);
+        if (total_tasks > kMaxTasks)
+            return bad(std::to_string(total_tasks) +
+                       " tile tasks (frames x tiles x sample "
+                       "splits): a job may have at most " +
+                       std::to_string(kMaxTasks) + "; use larger tiles or fewer frames");
+        if (std::string why = output_root_problem(); !why.empty())
+            return Status(StatusCode::FAILED_PRECONDITION, why);
         std::vector<NewFrame> frames;
         for (int f = spec.first_frame; f <= spec.last_frame; ++f) {
             NewFrame nf;
             nf.frame = f;
             nf.output = fs::path(frame_output_path(spec.output, f)).lexically_normal().string();
+            path_inside(c_.options().output_root, nf.output, "output");
             nf.tasks = tasks;
             for (TileTask& t : nf.tasks) t.frame = f;
             frames.push_back(std::move(nf));
@@ -181,6 +244,25 @@ private:
                      resp->job_id().c_str(), job.scene.c_str(), spec.first_frame, spec.last_frame,
                      tasks.size());
         return Status::OK;
+    }
+
+    // The --shared-root folder `dir` is in, or "" if none.
+    std::string allowed_shared_root(const std::string& dir) const {
+        for (const std::string& root : c_.options().shared_roots)
+            if (is_inside(root, dir)) return root;
+        return "";
+    }
+
+    // Why frames could not be written under the output root right now, or "".
+    std::string output_root_problem() const {
+        const std::string& root = c_.options().output_root;
+        std::error_code ec;
+        fs::create_directories(root, ec);
+        if (ec) return "output root " + root + ": " + ec.message();
+        if (!fs::is_directory(root)) return "output root " + root + " is not a folder";
+        if (::access(root.c_str(), W_OK) != 0)
+            return "output root " + root + " is not writable: " + std::strerror(errno);
+        return "";
     }
 
     Coordinator& c_;

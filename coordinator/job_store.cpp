@@ -251,11 +251,57 @@ std::optional<v1::JobState> JobStore::cancel_job(const std::string& job_id) {
     r.bind(1, job_id);
     if (!r.step()) return std::nullopt;
     const int state = int(r.i64(0));
+    r.reset();
+    if (state == v1::JOB_FAILED) {
+        // Its kept tiles are given up: the job is cancelled, keeping the reason it failed.
+        db_.prepare("UPDATE jobs SET state = ? WHERE id = ?")
+            .bind(1, int64_t(v1::JOB_CANCELLED))
+            .bind(2, job_id)
+            .run();
+        tx.commit();
+        changed();
+        return v1::JOB_CANCELLED;
+    }
     if (terminal(state)) return v1::JobState(state);
     end_job_locked(job_id, v1::JOB_CANCELLED, "");
     tx.commit();
     changed();
     return v1::JOB_CANCELLED;
+}
+
+std::optional<int> JobStore::retry_job(const std::string& job_id) {
+    std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
+    auto r = db_.prepare("SELECT state FROM jobs WHERE id = ?");
+    r.bind(1, job_id);
+    if (!r.step()) return std::nullopt;
+    const int state = int(r.i64(0));
+    r.reset();
+    if (state != v1::JOB_FAILED && state != v1::JOB_CANCELLED) return -1;
+    db_.prepare("UPDATE tasks SET state = 0, attempts = 0, lease_id = '', worker_id = '' "
+                "WHERE job_id = ? AND state = ?")
+        .bind(1, job_id)
+        .bind(2, int64_t(TaskState::Dropped))
+        .run();
+    const int queued = int(db_.changes());
+    db_.prepare("UPDATE tasks SET attempts = 0 WHERE job_id = ?").bind(1, job_id).run();
+    db_.prepare("DELETE FROM job_worker_failures WHERE job_id = ?").bind(1, job_id).run();
+    db_.prepare("UPDATE jobs SET state = 2, finished = 0, error = '' WHERE id = ?")
+        .bind(1, job_id)
+        .run();
+    add_note_locked(job_id, "retried: " + std::to_string(queued) +
+                                " tasks queued again, finished tiles kept");
+    tx.commit();
+    changed();
+    return queued;
+}
+
+std::optional<v1::JobState> JobStore::job_state(const std::string& job_id) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT state FROM jobs WHERE id = ?");
+    r.bind(1, job_id);
+    if (!r.step()) return std::nullopt;
+    return v1::JobState(r.i64(0));
 }
 
 void JobStore::fail_job(const std::string& job_id, const std::string& error) {

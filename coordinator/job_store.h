@@ -61,7 +61,12 @@ public:
                            const std::vector<NewFrame>& frames);
     std::optional<v1::JobStatus> job_status(const std::string& job_id, bool with_frames);
     std::vector<v1::JobStatus> list_jobs(int limit);
+    // A failed job may be cancelled too (to drop its spool); returns the state after the call.
     std::optional<v1::JobState> cancel_job(const std::string& job_id);
+    // Failed or cancelled -> queued/running again; returns the tasks queued, or nullopt if the
+    // job is unknown, or -1 if it is not in a state that can be retried.
+    std::optional<int> retry_job(const std::string& job_id);
+    std::optional<v1::JobState> job_state(const std::string& job_id);
     void fail_job(const std::string& job_id, const std::string& error);
 
     std::string register_worker(const std::string& name, int cores, uint64_t memory,

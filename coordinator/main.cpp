@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
     app.add_option("--tls-key", o.tls_key, "The TLS certificate's private key (PEM)");
     app.add_option("--tls-client-ca", o.tls_client_ca,
                    "Require workers to present a certificate signed by this CA (mutual TLS)");
+    app.add_option("--shared-root", o.shared_roots,
+                   "A folder that jobs submitted with --shared may read in place (repeatable)");
     app.add_flag("--insecure", o.insecure,
                  "Allow listening beyond loopback without a token (anyone reaching the port "
                  "can submit jobs and results)");

@@ -2,6 +2,7 @@
 // spool, failures.
 #include <cctype>
 #include <filesystem>
+#include <random>
 #include <grpcpp/grpcpp.h>
 
 #include "coordinator/coordinator.h"
@@ -20,6 +21,13 @@ namespace {
 using grpc::ServerContext;
 using grpc::Status;
 using grpc::StatusCode;
+
+std::string upload_suffix() {
+    static thread_local std::mt19937_64 rng{std::random_device{}()};
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rng()));
+    return buf;
+}
 
 bool same_tile(const TileTask& a, const TileTask& b) {
     return a.frame == b.frame && a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1 &&
@@ -116,13 +124,15 @@ public:
             const auto info = c_.store().task_info(h.task_id());
             if (!info)
                 return Status(StatusCode::NOT_FOUND, "no task " + std::to_string(h.task_id()));
-            // One spool file per lease: a duplicate upload never touches the accepted copy.
-            std::string lease = h.lease_id();
-            for (char& ch : lease)
-                if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-            const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
-                                           std::to_string(h.task_id()) + "." + lease + ".tile";
-            wire::VerifiedFileWriter out(final_path, false);
+            // One spool file per upload (lease and a random part): a duplicate or concurrent upload
+        // of the same lease never touches the accepted copy, and its own file is dropped.
+        std::string lease = h.lease_id().substr(0, 64);
+        for (char& ch : lease)
+            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+        const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
+                                       std::to_string(h.task_id()) + "." + lease + "." +
+                                       upload_suffix() + ".tile";
+        wire::VerifiedFileWriter out(final_path, false);
             if (Status s = wire::receive_chunks(*reader, msg, out, h.size()); !s.ok()) return s;
             // Before it counts, the spooled result must decode and be this task's tile. Not
             // fsynced: it survives a killed coordinator, and a restart re-checks spooled tiles

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
 #include <filesystem>
 #include <grpcpp/grpcpp.h>
 #include <map>
@@ -63,6 +64,9 @@ public:
           uploads_([this](PendingResult& r) { send_result(r); }) {
         threads_ =
             o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+        // Fault injection for the farm's reliability tests (docs/reliability.md): "fail" makes
+        // every task fail with an error, as a worker with a broken disk or driver would.
+        if (const char* f = std::getenv("UMBRA_WORKER_FAULT")) fault_ = f;
     }
 
     int run() {
@@ -270,6 +274,8 @@ private:
         std::string error;
         bool released = false;
         try {
+            if (fault_ == "fail")
+                throw std::runtime_error("injected fault (UMBRA_WORKER_FAULT=fail)");
             Scene& scene = frame_scene(lease);
             const TileTask task = wire::from_proto(lease.task());
             // A revoked lease (heartbeat) or SIGTERM stops the render between rows.
@@ -295,7 +301,10 @@ private:
         cv.notify_all();
         heartbeat.join();
         if (!error.empty()) {
-            if (error != "lease revoked") {
+            if (error == "lease revoked")
+                log("umbra-worker: task %s stopped: %s (job cancelled or lease expired)\n",
+                    std::to_string(lease.task_id()), error);
+            else {
                 log("umbra-worker: task failed: %s%s\n", error);
                 report_failure(id_, lease.task_id(), lease.lease_id(), error, released);
             }
@@ -375,8 +384,9 @@ private:
     std::mutex lease_ctx_mu_;
     grpc::ClientContext* lease_ctx_ = nullptr; // the lease call in flight, if any
     std::atomic<bool> finished_{false};
+    std::string fault_;
     bool refused_ = false; // the coordinator refused our token or certificate
-    UploadQueue uploads_; // last member: destroyed first, sending what it holds
+    UploadQueue uploads_;  // last member: destroyed first, sending what it holds
 };
 
 } // namespace

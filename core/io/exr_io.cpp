@@ -9,7 +9,10 @@
 #include <ImfOutputPart.h>
 #include <ImfPartType.h>
 #include <ImfStringAttribute.h>
+#include <ImfIO.h>
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <fcntl.h>
 #include <filesystem>
 #include <stdexcept>
@@ -17,6 +20,68 @@
 
 namespace umbra {
 namespace fs = std::filesystem;
+
+namespace {
+
+// The EXR's bytes go through a file descriptor whose every write is checked, then fsynced:
+// a full disk or an I/O error throws while writing, so a truncated temporary file is never
+// renamed into place (a buffered stream can lose such errors in its destructor).
+class CheckedFileStream final : public Imf::OStream {
+public:
+    explicit CheckedFileStream(const std::string& path)
+        : Imf::OStream(path.c_str()), path_(path) {
+        fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (fd_ < 0) fail("cannot create");
+    }
+    ~CheckedFileStream() override {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    void write(const char c[], int n) override {
+        buffer_.insert(buffer_.end(), c, c + n);
+        if (buffer_.size() >= (1u << 20)) flush();
+    }
+    uint64_t tellp() override { return pos_ + buffer_.size(); }
+    void seekp(uint64_t pos) override {
+        flush();
+        if (::lseek(fd_, off_t(pos), SEEK_SET) < 0) fail("cannot seek");
+        pos_ = pos;
+    }
+    // Everything on disk; throws on any error.
+    void finish() {
+        // An error inside OpenEXR's destructor (it writes the offset tables) is swallowed there;
+        // it is remembered here.
+        if (!error_.empty()) throw std::runtime_error(error_);
+        flush();
+        if (::fsync(fd_) != 0) fail("cannot sync");
+        const int fd = fd_;
+        fd_ = -1;
+        if (::close(fd) != 0) fail("cannot close");
+    }
+
+private:
+    void flush() {
+        size_t done = 0;
+        while (done < buffer_.size()) {
+            const ssize_t w = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
+            if (w < 0 && errno == EINTR) continue;
+            if (w <= 0) fail("cannot write");
+            done += size_t(w);
+        }
+        pos_ += buffer_.size();
+        buffer_.clear();
+    }
+    [[noreturn]] void fail(const char* what) {
+        error_ = path_ + ": " + what + ": " + std::strerror(errno);
+        throw std::runtime_error(error_);
+    }
+
+    std::string path_, error_;
+    int fd_ = -1;
+    uint64_t pos_ = 0;
+    std::vector<char> buffer_;
+};
+
+} // namespace
 
 static void fsync_path(const std::string& p, bool directory) {
     const int fd = ::open(p.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
@@ -59,8 +124,9 @@ void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
     tmp_name += std::to_string(serial++);
     const std::string tmp = (dir / tmp_name).string();
     try {
+        CheckedFileStream stream(tmp);
         {
-            Imf::MultiPartOutputFile file(tmp.c_str(), headers.data(), int(headers.size()));
+            Imf::MultiPartOutputFile file(stream, headers.data(), int(headers.size()));
             for (size_t i = 0; i < parts.size(); ++i) {
                 const Image& img = *parts[i].image;
                 const size_t xs = sizeof(float) * img.channels(), ys = xs * img.width;
@@ -73,7 +139,7 @@ void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
                 out.writePixels(h);
             }
         }
-        fsync_path(tmp, false);
+        stream.finish();
         fs::rename(tmp, dest);
         fsync_path(dir.string(), true);
     } catch (const std::exception& e) {

@@ -9,6 +9,7 @@ namespace umbra::wire {
 
 struct Sha256::Impl {
     EVP_MD_CTX* ctx = nullptr;
+    std::string digest; // set once finished
 };
 
 Sha256::Sha256() : impl_(std::make_unique<Impl>()) {
@@ -27,6 +28,7 @@ void Sha256::update(const void* data, size_t size) {
 }
 
 std::string Sha256::hex() {
+    if (!impl_->digest.empty()) return impl_->digest; // finished already: the same answer
     unsigned char md[EVP_MAX_MD_SIZE];
     unsigned int n = 0;
     if (EVP_DigestFinal_ex(impl_->ctx, md, &n) != 1)
@@ -34,6 +36,7 @@ std::string Sha256::hex() {
     static const char* digits = "0123456789abcdef";
     std::string out;
     for (unsigned i = 0; i < n; ++i) out += digits[md[i] >> 4], out += digits[md[i] & 15];
+    impl_->digest = out;
     return out;
 }
 

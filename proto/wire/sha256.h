@@ -13,8 +13,8 @@ public:
     ~Sha256();
     Sha256(const Sha256&) = delete;
     Sha256& operator=(const Sha256&) = delete;
-    void update(const void* data, size_t size);
-    std::string hex(); // finishes the digest
+    void update(const void* data, size_t size); // not after hex()
+    std::string hex(); // finishes the digest; later calls return the same value
 
 private:
     struct Impl;
