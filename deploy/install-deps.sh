@@ -26,6 +26,8 @@ PACKAGES=(
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
   bc curl                  # bench/run_farm_bench.sh
+  openssl                  # the TLS tests make their certificates with it
+  clang libclang-rt-14-dev # libFuzzer targets (make fuzz)
   openimageio-tools        # iinfo: the tests check that layered EXRs open in OpenImageIO
 )
 

@@ -1,6 +1,7 @@
 #include "worker/worker.h"
 
 #include <chrono>
+#include <csignal>
 #include <condition_variable>
 #include <cstdlib>
 #include <filesystem>
@@ -65,7 +66,8 @@ public:
         threads_ =
             o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
         // Fault injection for the farm's reliability tests (docs/reliability.md): "fail" makes
-        // every task fail with an error, as a worker with a broken disk or driver would.
+        // every task fail with an error, as a worker with a broken disk or driver would;
+        // "crash" kills the process as soon as it holds a lease.
         if (const char* f = std::getenv("UMBRA_WORKER_FAULT")) fault_ = f;
     }
 
@@ -276,6 +278,7 @@ private:
         try {
             if (fault_ == "fail")
                 throw std::runtime_error("injected fault (UMBRA_WORKER_FAULT=fail)");
+            if (fault_ == "crash") ::raise(SIGKILL); // dies holding the lease
             Scene& scene = frame_scene(lease);
             const TileTask task = wire::from_proto(lease.task());
             // A revoked lease (heartbeat) or SIGTERM stops the render between rows.
@@ -332,9 +335,10 @@ private:
     void send_result(PendingResult& r) {
         const std::vector<uint8_t> bytes = encode_tile(r.tile);
         grpc::Status s;
+        bool accepted = false;
         for (int attempt = 0; attempt < 4; ++attempt) {
             if (attempt) std::this_thread::sleep_for(std::chrono::milliseconds(500 << attempt));
-            s = stream_result(r, bytes);
+            s = stream_result(r, bytes, &accepted);
             if (s.error_code() != grpc::StatusCode::UNAVAILABLE) break;
         }
         if (s.ok()) {
@@ -348,7 +352,8 @@ private:
             report_failure(r.worker_id, r.task_id, r.lease_id, error, false);
     }
 
-    grpc::Status stream_result(const PendingResult& r, const std::vector<uint8_t>& bytes) {
+    grpc::Status stream_result(const PendingResult& r, const std::vector<uint8_t>& bytes,
+                               bool* accepted) {
         v1::CompleteTaskResponse resp;
         grpc::ClientContext ctx;
         wire::set_deadline(ctx, 600);
@@ -368,7 +373,9 @@ private:
             ok = writer->Write(data);
         }
         writer->WritesDone();
-        return writer->Finish();
+        const grpc::Status s = writer->Finish();
+        *accepted = resp.accepted();
+        return s;
     }
 
     const WorkerOptions& o_;
