@@ -16,7 +16,19 @@ if(CCACHE_PROGRAM)
 endif()
 
 option(UMBRA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# A separate build (clang) of only the core and the libFuzzer targets: `make fuzz`.
+option(UMBRA_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
 add_compile_options(-Wall -Wextra)
+if(UMBRA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UMBRA_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage for libFuzzer in every library; ASan and UBSan make memory errors and undefined
+  # behaviour findings instead of silent corruption.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(UMBRA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -46,6 +58,12 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib) # coordinator's --http endpoint
 
 enable_testing()
+
+if(UMBRA_FUZZ)
+  add_subdirectory(core)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(core)
 add_subdirectory(scenes)

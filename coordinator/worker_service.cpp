@@ -2,8 +2,8 @@
 // spool, failures.
 #include <cctype>
 #include <filesystem>
-#include <random>
 #include <grpcpp/grpcpp.h>
+#include <random>
 
 #include "coordinator/coordinator.h"
 #include "coordinator/rpc_guard.h"
@@ -125,14 +125,14 @@ public:
             if (!info)
                 return Status(StatusCode::NOT_FOUND, "no task " + std::to_string(h.task_id()));
             // One spool file per upload (lease and a random part): a duplicate or concurrent upload
-        // of the same lease never touches the accepted copy, and its own file is dropped.
-        std::string lease = h.lease_id().substr(0, 64);
-        for (char& ch : lease)
-            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-        const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
-                                       std::to_string(h.task_id()) + "." + lease + "." +
-                                       upload_suffix() + ".tile";
-        wire::VerifiedFileWriter out(final_path, false);
+            // of the same lease never touches the accepted copy, and its own file is dropped.
+            std::string lease = h.lease_id().substr(0, 64);
+            for (char& ch : lease)
+                if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+            const std::string final_path = c_.spool_dir() + "/" + info->first + "/" +
+                                           std::to_string(h.task_id()) + "." + lease + "." +
+                                           upload_suffix() + ".tile";
+            wire::VerifiedFileWriter out(final_path, false);
             if (Status s = wire::receive_chunks(*reader, msg, out, h.size()); !s.ok()) return s;
             // Before it counts, the spooled result must decode and be this task's tile. Not
             // fsynced: it survives a killed coordinator, and a restart re-checks spooled tiles

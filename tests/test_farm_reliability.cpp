@@ -4,11 +4,11 @@
 // compared bit for bit with `umbra render` of the same frames.
 #include <arpa/inet.h>
 #include <filesystem>
+#include <grpcpp/grpcpp.h>
 #include <map>
 #include <netinet/in.h>
 #include <regex>
 #include <set>
-#include <grpcpp/grpcpp.h>
 #include <sys/socket.h>
 
 #include "proto/wire/channel.h"

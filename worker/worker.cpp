@@ -1,8 +1,8 @@
 #include "worker/worker.h"
 
 #include <chrono>
-#include <csignal>
 #include <condition_variable>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <grpcpp/grpcpp.h>

@@ -3,13 +3,13 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfInputPart.h>
 #include <ImfMultiPartInputFile.h>
 #include <ImfMultiPartOutputFile.h>
 #include <ImfOutputPart.h>
 #include <ImfPartType.h>
 #include <ImfStringAttribute.h>
-#include <ImfIO.h>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -28,8 +28,7 @@ namespace {
 // renamed into place (a buffered stream can lose such errors in its destructor).
 class CheckedFileStream final : public Imf::OStream {
 public:
-    explicit CheckedFileStream(const std::string& path)
-        : Imf::OStream(path.c_str()), path_(path) {
+    explicit CheckedFileStream(const std::string& path) : Imf::OStream(path.c_str()), path_(path) {
         fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
         if (fd_ < 0) fail("cannot create");
     }

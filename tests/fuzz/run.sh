@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Runs each libFuzzer target for SECONDS from its committed seed corpus (tests/fuzz/corpus/*).
+# New inputs go to a scratch corpus, crashes to BUILD/fuzz-artifacts/; any finding fails.
+# Usage: tests/fuzz/run.sh [BUILD_DIR] [SECONDS]
+set -euo pipefail
+BUILD=${1:-build-fuzz}
+SECONDS_EACH=${2:-60}
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+ARTIFACTS=$BUILD/fuzz-artifacts
+mkdir -p "$ARTIFACTS"
+status=0
+for pair in "fuzz_scene_parser:scene" "fuzz_tile_decoder:tile"; do
+  target=${pair%%:*}
+  corpus=${pair##*:}
+  scratch=$(mktemp -d "/tmp/umbra-$corpus-corpus.XXXXXX")
+  echo "== $target: ${SECONDS_EACH}s from $(ls "$ROOT/tests/fuzz/corpus/$corpus" | wc -l) seeds"
+  if ! "$BUILD/tests/fuzz/$target" -max_total_time="$SECONDS_EACH" -timeout=10 \
+      -rss_limit_mb=4096 -max_len=65536 -print_final_stats=1 \
+      -artifact_prefix="$ARTIFACTS/$target-" "$scratch" "$ROOT/tests/fuzz/corpus/$corpus" \
+      2>"$BUILD/$target.log"; then
+    echo "$target: FINDING (see $BUILD/$target.log and $ARTIFACTS)"
+    tail -40 "$BUILD/$target.log"
+    status=1
+  else
+    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$BUILD/$target.log" || true
+    echo "$target: no findings"
+  fi
+  rm -rf "$scratch"
+done
+exit $status
