@@ -1,6 +1,7 @@
 // umbra: the command-line client. Subcommands live in their own files.
 #include <CLI/CLI.hpp>
 
+#include "cli/diff_command.h"
 #include "cli/farm_commands.h"
 #include "cli/info_command.h"
 #include "cli/render_command.h"
@@ -10,6 +11,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     umbra::cli::add_render_command(app);
     umbra::cli::add_info_command(app);
+    umbra::cli::add_diff_command(app);
     umbra::cli::add_farm_commands(app);
     try {
         app.parse(argc, argv);

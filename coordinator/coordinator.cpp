@@ -1,4 +1,5 @@
 #include "coordinator/coordinator.h"
+#include "core/util/log.h"
 
 #include <chrono>
 #include <filesystem>
@@ -48,8 +49,8 @@ Coordinator::Coordinator(CoordinatorOptions options) : opts_(std::move(options))
     std::error_code ec;
     fs::create_directories(opts_.output_root, ec);
     if (ec)
-        std::fprintf(stderr, "umbra-coordinator: warning: output root %s: %s\n",
-                     opts_.output_root.c_str(), ec.message().c_str());
+        log_warning(
+            strprintf("output root %s: %s", opts_.output_root.c_str(), ec.message().c_str()));
     store_ = std::make_unique<JobStore>(opts_.data_dir + "/store.db",
                                         StorePolicy{opts_.max_attempts, opts_.max_worker_failures});
     merger_ = std::make_unique<FrameMerger>(*this);
@@ -93,9 +94,7 @@ int Coordinator::start() {
         uint64_t sweeps = 0;
         while (!stopping_) {
             const int n = store_->requeue_expired();
-            if (n)
-                std::fprintf(stderr, "umbra-coordinator: %d expired lease%s re-queued\n", n,
-                             n == 1 ? "" : "s");
+            if (n) log_info(strprintf("%d expired lease%s re-queued", n, n == 1 ? "" : "s"));
             if (++sweeps % 10 == 0) remove_cancelled_spool();
             for (int i = 0; i < 10 && !stopping_; ++i)
                 std::this_thread::sleep_for(std::chrono::milliseconds(100));

@@ -1,4 +1,5 @@
 #include "coordinator/frame_merger.h"
+#include "core/util/log.h"
 
 #include <chrono>
 #include <cstdio>
@@ -49,8 +50,8 @@ void FrameMerger::run() {
         } catch (const std::exception& e) {
             // A frame that cannot be written fails its job with the reason; the spool stays, so
             // nothing finished is lost (a restart retries the merge).
-            std::fprintf(stderr, "umbra-coordinator: merging %s frame %d failed: %s\n",
-                         f.job_id.c_str(), f.frame, e.what());
+            log_warning(
+                strprintf("merging %s frame %d failed: %s", f.job_id.c_str(), f.frame, e.what()));
             c_.store().fail_job(f.job_id, "writing frame " + std::to_string(f.frame) +
                                               " failed: " + e.what());
         }
@@ -100,11 +101,9 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
     }
     if (!unreadable.empty()) {
         // Checked when they arrived, so the disk lost them: render those tiles again.
-        std::fprintf(stderr,
-                     "umbra-coordinator: job %s frame %d: %zu spooled tile%s unreadable (%s); "
-                     "re-queued\n",
-                     job_id.c_str(), frame, unreadable.size(), unreadable.size() == 1 ? "" : "s",
-                     first_error.c_str());
+        log_warning(strprintf("job %s frame %d: %zu spooled tile%s unreadable (%s); re-queued",
+                              job_id.c_str(), frame, unreadable.size(),
+                              unreadable.size() == 1 ? "" : "s", first_error.c_str()));
         c_.store().requeue_spooled(job_id, frame, unreadable);
         return;
     }

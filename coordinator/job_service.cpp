@@ -11,6 +11,7 @@
 #include "coordinator/job_paths.h"
 #include "coordinator/rpc_guard.h"
 #include "core/scene/scene_assets.h"
+#include "core/util/log.h"
 #include "proto/wire/channel.h"
 #include "proto/wire/sha256.h"
 #include "proto/wire/spec_convert.h"
@@ -240,9 +241,8 @@ private:
         v1::JobSpec stored = wire::to_proto(spec); // frames resolved
         resp->set_job_id(
             c_.store().create_job(stored, job.scene, job.shared_root, job.assets, frames));
-        std::fprintf(stderr, "umbra-coordinator: job %s: %s, frames %d-%d, %zu tasks per frame\n",
-                     resp->job_id().c_str(), job.scene.c_str(), spec.first_frame, spec.last_frame,
-                     tasks.size());
+        log_info(strprintf("job %s: %s, frames %d-%d, %zu tasks per frame", resp->job_id().c_str(),
+                           job.scene.c_str(), spec.first_frame, spec.last_frame, tasks.size()));
         return Status::OK;
     }
 

@@ -1,5 +1,6 @@
 #include "coordinator/job_store.h"
 
+#include <algorithm>
 #include <chrono>
 #include <random>
 #include <sstream>
@@ -220,7 +221,7 @@ std::vector<v1::JobStatus> JobStore::list_jobs(int limit) {
     std::lock_guard<std::mutex> l(mu_);
     auto r = db_.prepare("SELECT id, spec, scene, state, submitted, finished, error FROM jobs "
                          "ORDER BY seq DESC LIMIT ?");
-    r.bind(1, int64_t(limit > 0 ? limit : 100));
+    r.bind(1, int64_t(limit > 0 ? std::min(limit, 10000) : 100));
     std::vector<v1::JobStatus> out;
     while (r.step()) out.push_back(status_locked(r, false));
     return out;
@@ -463,8 +464,9 @@ void JobStore::fail_task(int64_t task_id, const std::string& lease_id, const std
                          const std::string& error, bool released) {
     std::lock_guard<std::mutex> l(mu_);
     Transaction tx(db_);
-    auto r = db_.prepare("SELECT state FROM tasks WHERE id = ? AND lease_id = ?");
-    r.bind(1, task_id).bind(2, lease_id);
+    // Only the lease holder can give a task back or blame it.
+    auto r = db_.prepare("SELECT state FROM tasks WHERE id = ? AND lease_id = ? AND worker_id = ?");
+    r.bind(1, task_id).bind(2, lease_id).bind(3, worker_id);
     if (!r.step() || r.i64(0) != int64_t(TaskState::Leased)) return;
     r.reset();
     if (released)

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "coordinator/coordinator.h"
+#include "core/util/log.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -43,19 +44,24 @@ int main(int argc, char** argv) {
     app.add_flag("--insecure", o.insecure,
                  "Allow listening beyond loopback without a token (anyone reaching the port "
                  "can submit jobs and results)");
+    bool json_logs = false;
+    app.add_flag("--log-json", json_logs, "Log one JSON object per line (time, level, msg)");
     CLI11_PARSE(app, argc, argv);
+    umbra::set_log_program("umbra-coordinator");
+    umbra::set_log_json(json_logs);
     try {
         umbra::coord::Coordinator c(o);
         const int port = c.start();
-        std::fprintf(stderr, "umbra-coordinator %s: listening on %s (port %d), data in %s\n",
-                     UMBRA_VERSION, o.listen.c_str(), port, o.data_dir.c_str());
+        umbra::log_info(umbra::strprintf("version %s listening on %s (port %d), data in %s",
+                                         UMBRA_VERSION, o.listen.c_str(), port,
+                                         o.data_dir.c_str()));
         std::signal(SIGTERM, on_signal);
         std::signal(SIGINT, on_signal);
         while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        std::fprintf(stderr, "umbra-coordinator: shutting down\n");
+        umbra::log_info(umbra::strprintf("shutting down"));
         c.shutdown();
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "umbra-coordinator: error: %s\n", e.what());
+        umbra::log_error(umbra::strprintf("%s", e.what()));
         return 1;
     }
     return 0;

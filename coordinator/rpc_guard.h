@@ -6,6 +6,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "coordinator/coordinator.h"
+#include "core/util/log.h"
 #include "proto/wire/security.h"
 
 namespace umbra::coord {
@@ -20,7 +21,7 @@ grpc::Status guarded(Coordinator& c, const grpc::ServerContext* ctx, wire::Role 
     try {
         return body();
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "umbra-coordinator: %s failed: %s\n", rpc, e.what());
+        log_warning(strprintf("%s failed: %s", rpc, e.what()));
         return grpc::Status(grpc::StatusCode::INTERNAL, std::string(rpc) + ": " + e.what());
     }
 }

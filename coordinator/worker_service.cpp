@@ -1,5 +1,6 @@
 // WorkerService: registration, leases with deadlines, heartbeats, streamed results into the
 // spool, failures.
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <grpcpp/grpcpp.h>
@@ -9,6 +10,7 @@
 #include "coordinator/rpc_guard.h"
 #include "core/film/tile_codec.h"
 #include "core/io/mapped_file.h"
+#include "core/util/log.h"
 #include "proto/wire/channel.h"
 #include "proto/wire/receive_stream.h"
 #include "proto/wire/spec_convert.h"
@@ -45,12 +47,18 @@ public:
                     v1::RegisterResponse* resp) override {
         return guarded(c_, ctx, wire::Role::kWorker, "Register", [&]() -> Status {
             RpcTimer timer(c_.rpc_counters(), Rpc::kRegister);
+            if (req->name().empty() || req->name().size() > 256 ||
+                std::any_of(req->name().begin(), req->name().end(),
+                            [](char ch) { return ch < 0x20 || ch == 0x7f; }))
+                return Status(StatusCode::INVALID_ARGUMENT,
+                              "name: 1 to 256 printable characters expected");
+            if (req->version().size() > 64 || req->cores() < 0 || req->cores() > 65536)
+                return Status(StatusCode::INVALID_ARGUMENT, "version or cores out of range");
             resp->set_worker_id(c_.store().register_worker(req->name(), req->cores(),
                                                            req->memory_bytes(), req->version()));
             resp->set_heartbeat_seconds(std::max(1, int(c_.options().lease_seconds / 4)));
-            std::fprintf(stderr, "umbra-coordinator: worker %s registered as %s (%d cores, %s)\n",
-                         req->name().c_str(), resp->worker_id().c_str(), req->cores(),
-                         req->version().c_str());
+            log_info(strprintf("worker %s registered as %s (%d cores, %s)", req->name().c_str(),
+                               resp->worker_id().c_str(), req->cores(), req->version().c_str()));
             return Status::OK;
         });
     }
@@ -119,6 +127,8 @@ public:
                               "CompleteTask: the first message must be "
                               "the header");
             const v1::CompleteTaskHeader h = msg.header();
+            if (h.disabled_layers_size() > 65535)
+                return Status(StatusCode::INVALID_ARGUMENT, "too many disabled layers");
             if (h.size() > kMaxTileBytes)
                 return Status(StatusCode::RESOURCE_EXHAUSTED, "tile result larger than 2 GiB");
             const auto info = c_.store().task_info(h.task_id());
@@ -175,12 +185,13 @@ public:
                     v1::FailTaskResponse*) override {
         return guarded(c_, ctx, wire::Role::kWorker, "FailTask", [&]() -> Status {
             RpcTimer timer(c_.rpc_counters(), Rpc::kFail);
-            c_.store().fail_task(req->task_id(), req->lease_id(), req->worker_id(), req->error(),
+            // A worker's error is shown to people and stored: bounded.
+            const std::string error = req->error().substr(0, 4096);
+            c_.store().fail_task(req->task_id(), req->lease_id(), req->worker_id(), error,
                                  req->released());
             if (!req->released())
-                std::fprintf(stderr, "umbra-coordinator: task %lld failed on %s: %s\n",
-                             (long long)req->task_id(), req->worker_id().c_str(),
-                             req->error().c_str());
+                log_warning(strprintf("task %lld failed on %s: %s", (long long)req->task_id(),
+                                      req->worker_id().c_str(), error.c_str()));
             return Status::OK;
         });
     }

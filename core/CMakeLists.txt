@@ -25,10 +25,12 @@ add_library(umbra_core STATIC
   render/render_tile.cpp
   render/render_frame.cpp
   render/bootstrap.cpp
+  util/log.cpp
   io/exr_io.cpp
   io/png_io.cpp
   io/frame_output.cpp
   io/mapped_file.cpp
+  io/exr_diff.cpp
   job/job_spec.cpp
   job/frame_assembly.cpp
   job/local_job.cpp

@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <csignal>
 
+#include "core/util/log.h"
 #include "worker/worker.h"
 
 namespace {
@@ -33,7 +34,11 @@ int main(int argc, char** argv) {
                    "Verify the coordinator's certificate for this name instead of the host's");
     app.add_option("--max-tasks", o.max_tasks, "Exit after this many tasks (0: never)")
         ->check(CLI::NonNegativeNumber);
+    bool json_logs = false;
+    app.add_flag("--log-json", json_logs, "Log one JSON object per line (time, level, msg)");
     CLI11_PARSE(app, argc, argv);
+    umbra::set_log_program("umbra-worker");
+    umbra::set_log_json(json_logs);
     o.cache_bytes = uint64_t(cache_gb * 1e9);
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);

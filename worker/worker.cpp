@@ -16,6 +16,7 @@
 #include "core/job/job_spec.h"
 #include "core/render/render_tile.h"
 #include "core/scene/scene_assets.h"
+#include "core/util/log.h"
 #include "proto/wire/channel.h"
 #include "proto/wire/spec_convert.h"
 #include "umbra/v1/assets.grpc.pb.h"
@@ -28,9 +29,21 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The worker's messages are written "umbra-worker: [error: ]text\n" in the code; they go out
+// through the shared logger (text or JSON lines) with the level that prefix implies.
 void log(const char* fmt, const std::string& a = "", const std::string& b = "") {
-    std::fprintf(stderr, fmt, a.c_str(), b.c_str());
-    std::fflush(stderr);
+    char buf[2048];
+    std::snprintf(buf, sizeof buf, fmt, a.c_str(), b.c_str());
+    std::string m = buf;
+    while (!m.empty() && m.back() == '\n') m.pop_back();
+    const std::string prefix = "umbra-worker: ";
+    if (m.rfind(prefix, 0) == 0) m = m.substr(prefix.size());
+    if (m.rfind("error: ", 0) == 0)
+        log_error(m.substr(7));
+    else if (m.find("failed") != std::string::npos)
+        log_warning(m);
+    else
+        log_info(m);
 }
 
 uint64_t memory_bytes() {
