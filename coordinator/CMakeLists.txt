@@ -1,8 +1,14 @@
 # umbra-coordinator: the library (tested in-process) and the program.
 add_library(umbra_coordinator STATIC
   rpc_metrics.cpp sqlite_db.cpp job_store.cpp job_paths.cpp frame_merger.cpp coordinator.cpp
-  job_service.cpp worker_service.cpp asset_service.cpp)
+  job_service.cpp worker_service.cpp asset_service.cpp http_routes.cpp metrics_page.cpp
+  dashboard.cpp ${CMAKE_CURRENT_BINARY_DIR}/dashboard_page.cpp)
 target_link_libraries(umbra_coordinator PUBLIC umbra_proto umbra_core SQLite::SQLite3
-  PRIVATE PkgConfig::HTTPLIB Threads::Threads)
+  PRIVATE PkgConfig::HTTPLIB Threads::Threads gRPC::grpc++_reflection)
+# The dashboard's page, kept as a real HTML file and compiled in (the coordinator is one file).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/index.html UMBRA_DASHBOARD_HTML)
+configure_file(dashboard/dashboard_page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/dashboard_page.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS dashboard/index.html)
+target_include_directories(umbra_coordinator PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_executable(umbra-coordinator main.cpp)
 target_link_libraries(umbra-coordinator PRIVATE umbra_coordinator CLI11::CLI11)

@@ -4,11 +4,13 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/impl/service_type.h>
 #include <httplib.h>
-#include <sstream>
 
+#include "coordinator/http_routes.h"
 #include "proto/wire/channel.h"
 
 namespace umbra::coord {
@@ -83,6 +85,10 @@ int Coordinator::start() {
     services_.push_back(make_job_service(*this));
     services_.push_back(make_worker_service(*this));
     services_.push_back(make_asset_service(*this));
+    // grpc.health.v1 (probes: Kubernetes, load balancers) and server reflection (grpcurl).
+    // Neither carries job data, so neither asks for a token.
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
     grpc::ServerBuilder builder;
     wire::configure_server(builder);
     int port = 0;
@@ -102,48 +108,7 @@ int Coordinator::start() {
     });
     if (!opts_.http.empty()) {
         http_ = std::make_unique<Http>();
-        http_->server.Get("/healthz", [](const httplib::Request&, httplib::Response& r) {
-            r.set_content("ok\n", "text/plain");
-        });
-        http_->server.Get("/metrics", [this](const httplib::Request&, httplib::Response& r) {
-            std::ostringstream m;
-            m << "# TYPE umbra_rpc_seconds_total counter\n";
-            for (size_t i = 0; i < rpc_counters_.size(); ++i)
-                m << "umbra_rpc_seconds_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
-                  << double(rpc_counters_[i].micros) * 1e-6 << "\n";
-            m << "# TYPE umbra_rpc_cpu_seconds_total counter\n";
-            for (size_t i = 0; i < rpc_counters_.size(); ++i)
-                m << "umbra_rpc_cpu_seconds_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
-                  << double(rpc_counters_[i].cpu_micros) * 1e-6 << "\n";
-            m << "# TYPE umbra_rpc_calls_total counter\n";
-            for (size_t i = 0; i < rpc_counters_.size(); ++i)
-                m << "umbra_rpc_calls_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
-                  << rpc_counters_[i].calls << "\n";
-            m << "# TYPE umbra_frames_merged_total counter\n"
-              << "umbra_frames_merged_total " << merger_->frames_merged
-              << "\n# TYPE umbra_merge_seconds_total counter\numbra_merge_seconds_total "
-              << double(merger_->merge_micros) * 1e-6
-              << "\n# TYPE umbra_merge_bytes_total counter\numbra_merge_bytes_total "
-              << merger_->bytes_merged
-              << "\n# TYPE umbra_tiles_merged_total counter\numbra_tiles_merged_total "
-              << merger_->tiles_merged << "\n# TYPE umbra_tile_render_seconds_total counter\n"
-              << "umbra_tile_render_seconds_total " << double(merger_->tile_render_micros) * 1e-6
-              << "\n# TYPE umbra_merge_phase_seconds_total counter\n"
-              << "umbra_merge_phase_seconds_total{phase=\"scene\"} "
-              << double(merger_->load_micros) * 1e-6 << "\n"
-              << "umbra_merge_phase_seconds_total{phase=\"tiles\"} "
-              << double(merger_->add_micros) * 1e-6 << "\n"
-              << "umbra_merge_phase_seconds_total{phase=\"exr\"} "
-              << double(merger_->write_micros) * 1e-6 << "\n"
-              << "# TYPE umbra_merge_phase_cpu_seconds_total counter\n"
-              << "umbra_merge_phase_cpu_seconds_total{phase=\"scene\"} "
-              << double(merger_->load_cpu_micros) * 1e-6 << "\n"
-              << "umbra_merge_phase_cpu_seconds_total{phase=\"tiles\"} "
-              << double(merger_->add_cpu_micros) * 1e-6 << "\n"
-              << "umbra_merge_phase_cpu_seconds_total{phase=\"exr\"} "
-              << double(merger_->write_cpu_micros) * 1e-6 << "\n";
-            r.set_content(m.str(), "text/plain; version=0.0.4");
-        });
+        add_http_routes(http_->server, *this);
         const auto colon = opts_.http.rfind(':');
         if (colon == std::string::npos) throw std::runtime_error("--http: expected HOST:PORT");
         const std::string host = opts_.http.substr(0, colon);
@@ -166,6 +131,9 @@ void Coordinator::wait() {
 
 void Coordinator::shutdown() {
     if (stopping_.exchange(true)) return;
+    // Probes see NOT_SERVING while the calls in flight finish.
+    if (server_ && server_->GetHealthCheckService())
+        server_->GetHealthCheckService()->SetServingStatus(false);
     if (server_) server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
     if (sweeper_.joinable()) sweeper_.join();
     if (http_) {

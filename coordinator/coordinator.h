@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "coordinator/frame_merger.h"
+#include "coordinator/histogram.h"
 #include "coordinator/job_store.h"
 #include "coordinator/rpc_metrics.h"
 #include "proto/wire/security.h"
@@ -63,6 +64,10 @@ public:
     void remove_cancelled_spool();
     // Time spent in each RPC's handler (/metrics, the farm-overhead benchmark).
     RpcCounters& rpc_counters() { return rpc_counters_; }
+    FrameMerger& merger() { return *merger_; }
+    // Accepted tiles: their render time (workers' wall clock) and samples, for /metrics.
+    Histogram tile_seconds;
+    std::atomic<uint64_t> samples_total{0}, tiles_completed{0};
 
 private:
     CoordinatorOptions opts_;

@@ -638,6 +638,71 @@ std::optional<Lease> JobStore::job_info(const std::string& job_id) {
     return info;
 }
 
+JobStore::TaskCounts JobStore::task_counts() {
+    std::lock_guard<std::mutex> l(mu_);
+    TaskCounts c;
+    auto r = db_.prepare("SELECT state, COUNT(*) FROM tasks GROUP BY state");
+    while (r.step()) {
+        const int64_t n = r.i64(1);
+        switch (TaskState(r.i64(0))) {
+        case TaskState::Queued:
+            c.queued = n;
+            break;
+        case TaskState::Leased:
+            c.leased = n;
+            break;
+        case TaskState::Done:
+            c.done = n;
+            break;
+        case TaskState::Dropped:
+            c.dropped = n;
+            break;
+        }
+    }
+    r.reset();
+    auto q = db_.prepare("SELECT COUNT(*) FROM tasks t JOIN jobs j ON j.id = t.job_id "
+                         "WHERE t.state = 0 AND j.state IN (1, 2)");
+    if (q.step()) c.queue_depth = q.i64(0);
+    return c;
+}
+
+std::vector<JobStore::WorkerInfo> JobStore::workers() {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare(
+        "SELECT w.id, w.name, w.version, w.cores, w.last_seen, w.tasks_done, w.failures, "
+        "COALESCE(t.id, 0), COALESCE(t.job_id, ''), COALESCE(t.frame, 0) FROM workers w "
+        "LEFT JOIN tasks t ON t.worker_id = w.id AND t.state = 1 ORDER BY w.registered");
+    std::vector<WorkerInfo> out;
+    while (r.step()) {
+        WorkerInfo w;
+        w.id = r.text(0), w.name = r.text(1), w.version = r.text(2);
+        w.cores = int(r.i64(3));
+        w.last_seen = r.f64(4);
+        w.tasks_done = r.i64(5), w.failures = r.i64(6), w.task_id = r.i64(7);
+        w.job_id = r.text(8);
+        w.frame = int(r.i64(9));
+        if (!out.empty() && out.back().id == w.id) continue; // one row per worker
+        out.push_back(w);
+    }
+    return out;
+}
+
+std::vector<JobStore::TileState> JobStore::job_tiles(const std::string& job_id) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT id, frame, x0, y0, x1, y1, s0, s1, state, worker_id FROM tasks "
+                         "WHERE job_id = ? ORDER BY id");
+    r.bind(1, job_id);
+    std::vector<TileState> out;
+    while (r.step())
+        out.push_back({r.i64(0),
+                       int(r.i64(1)),
+                       {int(r.i64(1)), int(r.i64(2)), int(r.i64(3)), int(r.i64(4)), int(r.i64(5)),
+                        int(r.i64(6)), int(r.i64(7))},
+                       TaskState(r.i64(8)),
+                       r.text(9)});
+    return out;
+}
+
 bool JobStore::has_blob(const std::string& sha256) {
     std::lock_guard<std::mutex> l(mu_);
     auto r = db_.prepare("SELECT 1 FROM blobs WHERE sha256 = ?");

@@ -105,6 +105,31 @@ public:
     // Job fields the merger needs.
     std::optional<Lease> job_info(const std::string& job_id);
 
+    // For /metrics and the dashboard.
+    struct TaskCounts {
+        int64_t queued = 0, leased = 0, done = 0, dropped = 0;
+        int64_t queue_depth = 0; // queued tasks of jobs that can still run
+    };
+    TaskCounts task_counts();
+    struct WorkerInfo {
+        std::string id, name, version;
+        int cores = 0;
+        double last_seen = 0;
+        int64_t tasks_done = 0, failures = 0;
+        int64_t task_id = 0; // the task it holds a lease on, 0: none
+        std::string job_id;
+        int frame = 0;
+    };
+    std::vector<WorkerInfo> workers();
+    struct TileState {
+        int64_t task_id;
+        int frame;
+        TileTask task;
+        TaskState state;
+        std::string worker_id;
+    };
+    std::vector<TileState> job_tiles(const std::string& job_id);
+
     bool has_blob(const std::string& sha256);
     void add_blob(const std::string& sha256, uint64_t size);
 

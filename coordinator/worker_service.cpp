@@ -150,12 +150,14 @@ public:
             const TileTask& want = info->second;
             wire::VerifiedFileWriter::CommitOptions commit;
             commit.durable = false;
+            uint64_t samples = 0;
             commit.check = [&](const std::string& path) -> std::string {
                 try {
                     const MappedFile bytes(path);
                     TileResult tile;
                     std::string err;
                     if (!decode_tile(bytes.data(), bytes.size(), &tile, &err)) return err;
+                    samples = tile.stats.samples;
                     if (!same_tile(tile.task, want)) return "the result is for another tile";
                     return "";
                 } catch (const std::exception& e) {
@@ -176,6 +178,11 @@ public:
                               "task " + std::to_string(h.task_id()) + ": lease " + h.lease_id() +
                                   " is no longer held (it expired and the task was re-queued)");
             resp->set_accepted(o.accepted);
+            if (o.accepted) {
+                c_.tile_seconds.observe(h.render_seconds());
+                c_.samples_total += samples;
+                c_.tiles_completed++;
+            }
             if (o.frame_ready) c_.frame_ready(info->first, want.frame);
             return Status::OK;
         });

@@ -28,6 +28,8 @@ PACKAGES=(
   bc curl                  # bench/run_farm_bench.sh
   openssl                  # the TLS tests make their certificates with it
   clang libclang-rt-14-dev # libFuzzer targets (make fuzz)
+  chromium chromium-driver # the dashboard's browser test (WebDriver, headless)
+  python3-grpcio python3-protobuf # the Python client example and its test (Debian's python3)
   openimageio-tools        # iinfo: the tests check that layered EXRs open in OpenImageIO
 )
 

@@ -11,3 +11,9 @@ target_compile_definitions(umbra_tests PRIVATE
   UMBRA_WORKER="$<TARGET_FILE:umbra-worker>")
 add_dependencies(umbra_tests umbra umbra-coordinator umbra-worker scene_assets)
 gtest_discover_tests(umbra_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The dashboard in headless Chromium over WebDriver (Debian's chromium + chromium-driver).
+add_test(NAME DashboardInBrowser
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/test_dashboard.py
+                 ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(DashboardInBrowser PROPERTIES TIMEOUT 300)

@@ -1,0 +1,114 @@
+// /metrics in the Prometheus text format. Every family is prefixed umbra_; docs/operations.md
+// says what each means.
+#include <sstream>
+
+#include "coordinator/coordinator.h"
+#include "coordinator/http_routes.h"
+#include "coordinator/job_store.h"
+
+namespace umbra::coord {
+namespace {
+
+void family(std::ostream& m, const char* name, const char* type, const char* help) {
+    m << "# HELP " << name << " " << help << "\n# TYPE " << name << " " << type << "\n";
+}
+
+} // namespace
+
+std::string metrics_text(Coordinator& c) {
+    std::ostringstream m;
+    JobStore& store = c.store();
+    family(m, "umbra_build_info", "gauge", "Version of this coordinator.");
+    m << "umbra_build_info{version=\"" << UMBRA_VERSION << "\"} 1\n";
+
+    const JobStore::TaskCounts t = store.task_counts();
+    family(m, "umbra_queue_depth", "gauge", "Tasks waiting for a worker, of jobs that can run.");
+    m << "umbra_queue_depth " << t.queue_depth << "\n";
+    family(m, "umbra_tasks", "gauge", "Tile tasks by state (all jobs in the store).");
+    m << "umbra_tasks{state=\"queued\"} " << t.queued << "\n"
+      << "umbra_tasks{state=\"leased\"} " << t.leased << "\n"
+      << "umbra_tasks{state=\"done\"} " << t.done << "\n"
+      << "umbra_tasks{state=\"dropped\"} " << t.dropped << "\n";
+
+    const std::map<v1::JobState, const char*> job_names = {{v1::JOB_QUEUED, "queued"},
+                                                           {v1::JOB_RUNNING, "running"},
+                                                           {v1::JOB_DONE, "done"},
+                                                           {v1::JOB_FAILED, "failed"},
+                                                           {v1::JOB_CANCELLED, "cancelled"}};
+    std::map<std::string, int> jobs;
+    for (const auto& [s, name] : job_names) jobs[name] = 0;
+    for (const v1::JobStatus& j : store.list_jobs(10000))
+        if (job_names.count(j.state())) jobs[job_names.at(j.state())]++;
+    family(m, "umbra_jobs", "gauge", "Jobs by state (the newest 10000).");
+    for (const auto& [name, n] : jobs) m << "umbra_jobs{state=\"" << name << "\"} " << n << "\n";
+
+    // Busy: holds a lease. Idle: asked for work recently (an idle worker's long poll returns
+    // every few seconds). Lost: silent for longer than three heartbeats or 15 s.
+    const double now = unix_now(), lost_after = std::max(15.0, 0.75 * c.options().lease_seconds);
+    int busy = 0, idle = 0, lost = 0;
+    for (const JobStore::WorkerInfo& w : store.workers()) {
+        if (now - w.last_seen > lost_after)
+            ++lost;
+        else if (w.task_id)
+            ++busy;
+        else
+            ++idle;
+    }
+    family(m, "umbra_workers", "gauge", "Registered workers by state.");
+    m << "umbra_workers{state=\"busy\"} " << busy << "\n"
+      << "umbra_workers{state=\"idle\"} " << idle << "\n"
+      << "umbra_workers{state=\"lost\"} " << lost << "\n";
+
+    c.tile_seconds.write(m, "umbra_tile_render_seconds",
+                         "Workers' wall-clock render time of accepted tiles.");
+    family(m, "umbra_samples_total", "counter",
+           "Samples rendered in accepted tiles (rate() gives samples/s).");
+    m << "umbra_samples_total " << c.samples_total << "\n";
+    family(m, "umbra_tiles_completed_total", "counter", "Tile results accepted.");
+    m << "umbra_tiles_completed_total " << c.tiles_completed << "\n";
+
+    FrameMerger& mg = c.merger();
+    family(m, "umbra_frames_merged_total", "counter", "Frames merged and written.");
+    m << "umbra_frames_merged_total " << mg.frames_merged << "\n";
+    family(m, "umbra_tiles_merged_total", "counter", "Spooled tiles added into frames.");
+    m << "umbra_tiles_merged_total " << mg.tiles_merged << "\n";
+    family(m, "umbra_merge_bytes_total", "counter", "Bytes of spooled tiles merged.");
+    m << "umbra_merge_bytes_total " << mg.bytes_merged << "\n";
+    family(m, "umbra_merge_seconds_total", "counter", "Wall time spent merging frames.");
+    m << "umbra_merge_seconds_total " << double(mg.merge_micros) * 1e-6 << "\n";
+    family(m, "umbra_tile_render_seconds_total", "counter",
+           "Workers' render time of the tiles merged.");
+    m << "umbra_tile_render_seconds_total " << double(mg.tile_render_micros) * 1e-6 << "\n";
+    family(m, "umbra_merge_phase_seconds_total", "counter",
+           "Merge wall time by phase: building the frame's scene, adding tiles, writing the EXR.");
+    m << "umbra_merge_phase_seconds_total{phase=\"scene\"} " << double(mg.load_micros) * 1e-6
+      << "\n"
+      << "umbra_merge_phase_seconds_total{phase=\"tiles\"} " << double(mg.add_micros) * 1e-6 << "\n"
+      << "umbra_merge_phase_seconds_total{phase=\"exr\"} " << double(mg.write_micros) * 1e-6
+      << "\n";
+    family(m, "umbra_merge_phase_cpu_seconds_total", "counter", "Merge CPU time by phase.");
+    m << "umbra_merge_phase_cpu_seconds_total{phase=\"scene\"} "
+      << double(mg.load_cpu_micros) * 1e-6 << "\n"
+      << "umbra_merge_phase_cpu_seconds_total{phase=\"tiles\"} " << double(mg.add_cpu_micros) * 1e-6
+      << "\n"
+      << "umbra_merge_phase_cpu_seconds_total{phase=\"exr\"} " << double(mg.write_cpu_micros) * 1e-6
+      << "\n";
+
+    RpcCounters& rpc = c.rpc_counters();
+    family(m, "umbra_rpc_seconds_total", "counter", "Wall time in RPC handlers.");
+    for (size_t i = 0; i < rpc.size(); ++i)
+        m << "umbra_rpc_seconds_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
+          << double(rpc[i].micros) * 1e-6 << "\n";
+    family(m, "umbra_rpc_cpu_seconds_total", "counter", "CPU time in RPC handlers.");
+    for (size_t i = 0; i < rpc.size(); ++i)
+        m << "umbra_rpc_cpu_seconds_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
+          << double(rpc[i].cpu_micros) * 1e-6 << "\n";
+    family(m, "umbra_rpc_calls_total", "counter", "RPC calls handled.");
+    for (size_t i = 0; i < rpc.size(); ++i)
+        m << "umbra_rpc_calls_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} " << rpc[i].calls << "\n";
+    family(m, "umbra_auth_refused_total", "counter", "Calls refused for a missing or wrong token.");
+    m << "umbra_auth_refused_total " << c.auth_refused << "\n";
+    return m.str();
+}
+
+} // namespace umbra::coord
