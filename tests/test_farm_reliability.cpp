@@ -4,6 +4,8 @@
 // compared bit for bit with `umbra render` of the same frames.
 #include <arpa/inet.h>
 #include <filesystem>
+#include <future>
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <map>
 #include <netinet/in.h>
@@ -15,6 +17,7 @@
 #include "tests/farm_processes.h"
 #include "tests/test_support.h"
 #include "umbra/v1/jobs.grpc.pb.h"
+#include "umbra/v1/workers.grpc.pb.h"
 
 namespace umbra::test {
 namespace {
@@ -369,6 +372,56 @@ TEST(FarmReliability, TlsForEveryoneAndClientCertificatesForWorkers) {
               0)
         << out << read_text(f.dir + "/w.log");
     expect_matches_local(f, args, "tls.####.exr", {"0002"});
+}
+
+} // namespace
+} // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+// grpc.health.v1.Health/Check with an empty request, through the generic stub (the health
+// proto's C++ stubs are not shipped); SERVING is status 1.
+int health_status(const std::string& target) {
+    auto ch = wire::make_channel(target);
+    grpc::GenericStub stub(ch);
+    grpc::ClientContext ctx;
+    wire::set_deadline(ctx, 5);
+    grpc::ByteBuffer request, response;
+    grpc::Slice empty("", 0);
+    request = grpc::ByteBuffer(&empty, 1);
+    std::promise<grpc::Status> done;
+    stub.UnaryCall(&ctx, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &request, &response,
+                   [&](grpc::Status s) { done.set_value(s); });
+    const grpc::Status s = done.get_future().get();
+    if (!s.ok()) return -1;
+    std::vector<grpc::Slice> slices;
+    response.Dump(&slices);
+    std::string bytes;
+    for (const auto& sl : slices)
+        bytes.append(reinterpret_cast<const char*>(sl.begin()), sl.size());
+    // HealthCheckResponse { status = 1 } is 0x08 0x01.
+    return bytes.size() == 2 && bytes[0] == 0x08 ? bytes[1] : 0;
+}
+
+TEST(FarmOperations, CoordinatorAndWorkerAnswerTheGrpcHealthService) {
+    Farm f;
+    f.dir = make_temp_dir("farm_health");
+    Process coordinator(f.coordinator_args("127.0.0.1:0"), f.dir + "/coordinator.log");
+    f.target = "127.0.0.1:" + wait_for_file(f.dir + "/port", 20);
+    EXPECT_EQ(health_status(f.target), 1) << "coordinator SERVING";
+    const std::string health = "127.0.0.1:" + std::to_string(free_port());
+    Process worker(f.worker_args("probed") + std::vector<std::string>{"--health", health},
+                   f.dir + "/w.log");
+    EXPECT_TRUE(eventually(20, [&] { return health_status(health) == 1; }))
+        << read_text(f.dir + "/w.log");
+    auto status = v1::WorkerStatus::NewStub(wire::make_channel(health));
+    grpc::ClientContext ctx;
+    v1::WorkerStatusResponse st;
+    ASSERT_TRUE(status->GetStatus(&ctx, {}, &st).ok());
+    EXPECT_EQ(st.name(), "probed");
+    EXPECT_EQ(st.worker_id().rfind("w-", 0), 0u) << st.worker_id();
+    EXPECT_EQ(worker.stop(), 0);
 }
 
 } // namespace

@@ -25,6 +25,11 @@ int main(int argc, char** argv) {
     app.add_option("--name", o.name,
                    "Worker name: its identity for the coordinator's fault counting (default: the "
                    "host name)");
+    app.add_option("--idle-exit", o.idle_exit_seconds,
+                   "Exit after this many seconds without a task (batch schedulers; 0: never)")
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--health", o.health,
+                   "Serve the gRPC health service on HOST:PORT (for Kubernetes probes)");
     app.add_option("--token-file", o.token_file, "File holding the coordinator's worker token")
         ->envname("UMBRA_TOKEN_FILE");
     app.add_option("--tls-ca", o.tls_ca, "Speak TLS; verify the coordinator against this CA");

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -85,7 +86,9 @@ public:
     }
 
     int run() {
+        start_health();
         if (!register_self()) return stop_ && !refused_ ? 0 : 1;
+        set_serving(true);
         // SIGTERM must not wait out a long-polling lease call: cancel it.
         std::thread stop_watch([this] {
             while (!stop_ && !finished_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -93,6 +96,7 @@ public:
             if (lease_ctx_) lease_ctx_->TryCancel();
         });
         const int status = lease_loop();
+        set_serving(false);
         finished_ = true;
         stop_watch.join();
         uploads_.drain(); // the last tile goes home before the worker leaves
@@ -100,16 +104,67 @@ public:
     }
 
 private:
+    // Answers WorkerStatus.GetStatus on the --health port (and gives that server the service
+    // gRPC's default health service needs beside it).
+    class StatusService final : public v1::WorkerStatus::Service {
+    public:
+        explicit StatusService(Worker& w) : w_(w) {}
+        grpc::Status GetStatus(grpc::ServerContext*, const v1::WorkerStatusRequest*,
+                               v1::WorkerStatusResponse* r) override {
+            std::lock_guard<std::mutex> l(w_.status_mu_);
+            r->set_name(w_.name_);
+            r->set_worker_id(w_.id_);
+            r->set_coordinator(w_.o_.coordinator);
+            r->set_tasks_done(w_.tasks_done_);
+            r->set_task_id(w_.task_in_hand_);
+            r->set_job_id(w_.job_in_hand_);
+            return grpc::Status::OK;
+        }
+
+    private:
+        Worker& w_;
+    };
+
+    void start_health() {
+        if (o_.health.empty()) return;
+        grpc::EnableDefaultHealthCheckService(true);
+        grpc::ServerBuilder builder;
+        int port = 0;
+        status_service_ = std::make_unique<StatusService>(*this);
+        builder.RegisterService(status_service_.get());
+        builder.AddListeningPort(o_.health, grpc::InsecureServerCredentials(), &port);
+        health_ = builder.BuildAndStart();
+        if (!health_ || port == 0)
+            throw std::runtime_error("--health: cannot listen on " + o_.health);
+        set_serving(false);
+        log("umbra-worker: health service on %s%s\n", o_.health);
+    }
+    void set_serving(bool serving) {
+        if (health_ && health_->GetHealthCheckService())
+            health_->GetHealthCheckService()->SetServingStatus(serving);
+    }
+
     int lease_loop() {
         double wait = o_.idle_poll_seconds;
         int done = 0;
+        auto last_work = Clock::now();
         while (!stop_ && (o_.max_tasks == 0 || done < o_.max_tasks)) {
+            if (o_.idle_exit_seconds > 0 &&
+                std::chrono::duration<double>(Clock::now() - last_work).count() >
+                    o_.idle_exit_seconds) {
+                log("umbra-worker: idle for %s s: leaving (--idle-exit)%s\n",
+                    std::to_string(int(o_.idle_exit_seconds)));
+                break;
+            }
             v1::LeaseTaskResponse lease;
             grpc::ClientContext ctx;
             wire::set_deadline(ctx, o_.lease_wait_seconds + 10);
             v1::LeaseTaskRequest req;
             req.set_worker_id(id_);
-            req.set_wait_ms(uint32_t(o_.lease_wait_seconds * 1000));
+            const double poll = o_.idle_exit_seconds > 0
+                                    ? std::min(o_.lease_wait_seconds, o_.idle_exit_seconds)
+                                    : o_.lease_wait_seconds;
+            req.set_wait_ms(uint32_t(poll * 1000));
             {
                 std::lock_guard<std::mutex> l(lease_ctx_mu_);
                 if (stop_) break;
@@ -144,8 +199,18 @@ private:
             }
             wait = o_.idle_poll_seconds;
             if (!lease.granted()) continue; // the long poll ended with nothing to do: ask again
+            {
+                std::lock_guard<std::mutex> l(status_mu_);
+                task_in_hand_ = lease.task_id();
+                job_in_hand_ = lease.job_id();
+            }
             run_task(lease);
             ++done;
+            last_work = Clock::now();
+            std::lock_guard<std::mutex> l(status_mu_);
+            task_in_hand_ = 0;
+            job_in_hand_.clear();
+            tasks_done_ = done;
         }
         return 0;
     }
@@ -162,6 +227,10 @@ private:
         // The name is the worker's identity for the coordinator's fault counting: a restarted
         // (or crash-looping) process on the same machine keeps it.
         const std::string name = o_.name.empty() ? std::string(host) : o_.name;
+        {
+            std::lock_guard<std::mutex> l(status_mu_);
+            name_ = name;
+        }
         double wait = 0.2;
         while (!stop_) {
             v1::RegisterRequest req;
@@ -174,7 +243,10 @@ private:
             wire::set_deadline(ctx, 5);
             const grpc::Status s = workers_->Register(&ctx, req, &resp);
             if (s.ok()) {
-                id_ = resp.worker_id();
+                {
+                    std::lock_guard<std::mutex> l(status_mu_);
+                    id_ = resp.worker_id();
+                }
                 heartbeat_seconds_ = std::max(1, resp.heartbeat_seconds());
                 log("umbra-worker: registered as %s with %s\n", id_, o_.coordinator);
                 return true;
@@ -406,7 +478,12 @@ private:
     std::atomic<bool> finished_{false};
     std::string fault_;
     bool refused_ = false; // the coordinator refused our token or certificate
-    UploadQueue uploads_;  // last member: destroyed first, sending what it holds
+    std::unique_ptr<StatusService> status_service_;
+    std::unique_ptr<grpc::Server> health_;
+    std::mutex status_mu_; // guards the fields below, read by the status service
+    std::string name_, job_in_hand_;
+    int64_t tasks_done_ = 0, task_in_hand_ = 0;
+    UploadQueue uploads_; // last member: destroyed first, sending what it holds
 };
 
 } // namespace
