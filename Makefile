@@ -6,7 +6,7 @@ CMAKE_FLAGS ?=
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build demo test fuzz bench clean
+.PHONY: all deps configure build demo test fuzz test-slurm bench clean
 
 all: build
 
@@ -39,6 +39,15 @@ fuzz: deps
 	  -DCMAKE_CXX_COMPILER=clang++ -DUMBRA_FUZZ=ON
 	cmake --build $(FUZZ_BUILD) -j $(JOBS)
 	bash tests/fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
+# A one-node Slurm cluster on this machine (root), the worker batch script submitted with
+# sbatch, a frame rendered through it (tests/slurm/run_slurm_test.sh).
+test-slurm: build
+	@dpkg-query -W -f='$${Status}' slurm-wlm 2>/dev/null | grep -q "install ok installed" && \
+	  dpkg-query -W -f='$${Status}' munge 2>/dev/null | grep -q "install ok installed" || \
+	  (apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q \
+	     --no-install-recommends slurm-wlm munge)
+	bash tests/slurm/run_slurm_test.sh $(BUILD)
 
 bench: build
 	$(BUILD)/bench/umbra_bench

@@ -427,7 +427,10 @@ private:
             if (s.error_code() != grpc::StatusCode::UNAVAILABLE) break;
         }
         if (s.ok()) {
-            log("umbra-worker: task %s done (%s)\n", std::to_string(r.task_id), r.lease_id);
+            // A retried upload whose first try had landed is "already done": not rendered twice.
+            log(accepted ? "umbra-worker: task %s done (lease %s)\n"
+                         : "umbra-worker: task %s was already done (lease %s)\n",
+                std::to_string(r.task_id), r.lease_id);
             return;
         }
         const std::string error = "uploading the result failed: " + s.error_message();
