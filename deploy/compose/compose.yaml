@@ -2,7 +2,6 @@
 #   echo "$(openssl rand -hex 24)" > deploy/compose/token
 #   docker compose -f deploy/compose/compose.yaml up --scale worker=4
 # Renders land in the "renders" volume; the dashboard is on http://localhost:7879/.
-name: umbra
 services:
   coordinator:
     build: {context: ../.., dockerfile: deploy/docker/Dockerfile}
@@ -15,7 +14,8 @@ services:
     secrets: [umbra-token]
     stop_grace_period: 30s
     healthcheck:
-      test: ["CMD-SHELL", "exec 3<>/dev/tcp/127.0.0.1/7879 && printf 'GET /healthz HTTP/1.0\\r\\n\\r\\n' >&3 && grep -q ok <&3"]
+      # bash's /dev/tcp: the image carries no HTTP client.
+      test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/7879 && printf 'GET /healthz HTTP/1.0\\r\\n\\r\\n' >&3 && grep -q ok <&3"]
       interval: 10s
       timeout: 3s
       retries: 3
