@@ -389,18 +389,23 @@ std::optional<Lease> JobStore::lease_task(const std::string& worker_id, double l
 bool JobStore::heartbeat(const std::string& worker_id, int64_t task_id, const std::string& lease_id,
                          double lease_seconds) {
     std::lock_guard<std::mutex> l(mu_);
+    Transaction tx(db_);
     const double now = unix_now();
     db_.prepare("UPDATE workers SET last_seen = ? WHERE id = ?")
         .bind(1, now)
         .bind(2, worker_id)
         .run();
-    if (task_id == 0) return true;
-    db_.prepare("UPDATE tasks SET deadline = ? WHERE id = ? AND lease_id = ? AND state = 1")
-        .bind(1, now + lease_seconds)
-        .bind(2, task_id)
-        .bind(3, lease_id)
-        .run();
-    return db_.changes() > 0;
+    bool kept = true;
+    if (task_id != 0) {
+        db_.prepare("UPDATE tasks SET deadline = ? WHERE id = ? AND lease_id = ? AND state = 1")
+            .bind(1, now + lease_seconds)
+            .bind(2, task_id)
+            .bind(3, lease_id)
+            .run();
+        kept = db_.changes() > 0;
+    }
+    tx.commit();
+    return kept;
 }
 
 std::optional<std::pair<std::string, TileTask>> JobStore::task_info(int64_t task_id) {

@@ -1,5 +1,8 @@
 #include "tests/test_support.h"
 
+#include <gtest/gtest.h>
+#include <mutex>
+
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +16,31 @@
 
 namespace umbra::test {
 
+namespace {
+
+// Temporary folders are removed when the test program ends, unless a test failed: then they
+// stay for a look at the logs and files (the failure messages name them).
+struct TempDirs : ::testing::Environment {
+    std::mutex mu;
+    std::vector<std::string> dirs;
+    void TearDown() override {
+        if (!::testing::UnitTest::GetInstance()->Passed()) return;
+        std::lock_guard<std::mutex> l(mu);
+        for (const std::string& d : dirs) {
+            std::error_code ec;
+            std::filesystem::remove_all(d, ec);
+        }
+    }
+};
+
+TempDirs& temp_dirs() {
+    static TempDirs* dirs =
+        static_cast<TempDirs*>(::testing::AddGlobalTestEnvironment(new TempDirs));
+    return *dirs;
+}
+
+} // namespace
+
 std::string make_temp_dir(const std::string& tag) {
     static std::atomic<int> counter{0};
     const auto p =
@@ -20,6 +48,9 @@ std::string make_temp_dir(const std::string& tag) {
         ("umbra-test-" + tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     std::filesystem::remove_all(p);
     std::filesystem::create_directories(p);
+    TempDirs& dirs = temp_dirs();
+    std::lock_guard<std::mutex> l(dirs.mu);
+    dirs.dirs.push_back(p.string());
     return p.string();
 }
 
