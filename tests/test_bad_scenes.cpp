@@ -14,6 +14,11 @@ struct BadScene {
     std::vector<std::string> expect; // substrings of the message
 };
 
+// What ctest and gtest print for a case: its name, not the struct's bytes.
+void PrintTo(const BadScene& c, std::ostream* os) {
+    *os << c.name;
+}
+
 const std::string kCamera = R"("camera": {"eye": [0, 0, 5], "target": [0, 0, 0]})";
 const std::string kLight =
     R"("lights": [{"type": "point", "position": [0, 2, 0], "intensity": 1}])";
