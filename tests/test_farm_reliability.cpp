@@ -9,6 +9,7 @@
 #include <grpcpp/grpcpp.h>
 #include <map>
 #include <netinet/in.h>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sys/socket.h>
@@ -407,9 +408,21 @@ int health_status(const std::string& target) {
 TEST(FarmOperations, CoordinatorAndWorkerAnswerTheGrpcHealthService) {
     Farm f;
     f.dir = make_temp_dir("farm_health");
-    Process coordinator(f.coordinator_args("127.0.0.1:0"), f.dir + "/coordinator.log");
+    Process coordinator(f.coordinator_args("127.0.0.1:0") + std::vector<std::string>{"--log-json"},
+                        f.dir + "/coordinator.log");
     f.target = "127.0.0.1:" + wait_for_file(f.dir + "/port", 20);
     EXPECT_EQ(health_status(f.target), 1) << "coordinator SERVING";
+    // --log-json: one JSON object per line (the first is written just after the port file).
+    ASSERT_TRUE(eventually(10, [&] {
+        return read_text(f.dir + "/coordinator.log").find("listening") != std::string::npos;
+    }));
+    const std::string first = read_text(f.dir + "/coordinator.log").substr(0, 400);
+    const auto line = nlohmann::json::parse(first.substr(0, first.find('\n')), nullptr, false);
+    ASSERT_FALSE(line.is_discarded()) << first;
+    EXPECT_EQ(line.value("program", ""), "umbra-coordinator");
+    EXPECT_EQ(line.value("level", ""), "info");
+    EXPECT_NE(line.value("msg", "").find("listening on"), std::string::npos) << first;
+    EXPECT_FALSE(line.value("time", "").empty());
     const std::string health = "127.0.0.1:" + std::to_string(free_port());
     Process worker(f.worker_args("probed") + std::vector<std::string>{"--health", health},
                    f.dir + "/w.log");
