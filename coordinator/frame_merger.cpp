@@ -43,20 +43,21 @@ void FrameMerger::run() {
             std::unique_lock<std::mutex> l(mu_);
             cv_.wait(l, [&] { return stop_ || !queue_.empty(); });
             if (stop_) return;
+            // Taken off the queue before merging: a frame that becomes ready again meanwhile
+            // (an unreadable tile re-rendered) is queued again, not lost to the dedup.
             f = queue_.front();
+            queue_.pop_front();
         }
         try {
             merge(f.job_id, f.frame);
         } catch (const std::exception& e) {
             // A frame that cannot be written fails its job with the reason; the spool stays, so
-            // nothing finished is lost (a restart retries the merge).
+            // nothing finished is lost (`umbra retry` merges it again).
             log_warning(
                 strprintf("merging %s frame %d failed: %s", f.job_id.c_str(), f.frame, e.what()));
             c_.store().fail_job(f.job_id, "writing frame " + std::to_string(f.frame) +
                                               " failed: " + e.what());
         }
-        std::lock_guard<std::mutex> l(mu_);
-        queue_.pop_front();
     }
 }
 
@@ -65,8 +66,10 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
     const uint64_t cpu_start = thread_cpu_micros();
     const std::optional<Lease> job = c_.store().job_info(job_id);
     const auto state = c_.store().job_state(job_id);
-    // A job cancelled or failed meanwhile is not written (a retry queues its frames again).
+    // A job cancelled or failed meanwhile is not written (a retry queues its frames again), nor
+    // a frame queued twice and already written.
     if (!job || !state || (*state != v1::JOB_QUEUED && *state != v1::JOB_RUNNING)) return;
+    if (c_.store().frame_is_written(job_id, frame)) return;
     const JobAssets assets = job_assets(c_, *job);
     std::unique_ptr<Scene> scene =
         load_job_frame(assets.scene_path, wire::from_proto(job->spec), frame,

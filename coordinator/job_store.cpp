@@ -610,6 +610,13 @@ std::string JobStore::frame_output(const std::string& job_id, int frame) {
     return r.step() ? r.text(0) : std::string();
 }
 
+bool JobStore::frame_is_written(const std::string& job_id, int frame) {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT written FROM frames WHERE job_id = ? AND frame = ?");
+    r.bind(1, job_id).bind(2, int64_t(frame));
+    return r.step() && r.i64(0) != 0;
+}
+
 void JobStore::frame_written(const std::string& job_id, int frame) {
     std::lock_guard<std::mutex> l(mu_);
     Transaction tx(db_);

@@ -102,6 +102,7 @@ public:
     std::vector<uint32_t> frame_disabled_layers(const std::string& job_id, int frame);
     std::string frame_output(const std::string& job_id, int frame);
     void frame_written(const std::string& job_id, int frame);
+    bool frame_is_written(const std::string& job_id, int frame);
     // Job fields the merger needs.
     std::optional<Lease> job_info(const std::string& job_id);
 
