@@ -34,13 +34,9 @@ struct FarmArgs {
 // A channel to the coordinator with the token and TLS the flags ask for. Throws naming the file
 // if a token or certificate cannot be read.
 std::shared_ptr<grpc::Channel> connect(const FarmArgs& a) {
-    wire::ClientSecurity sec;
-    if (!a.token_file.empty()) sec.token = wire::read_token_file(a.token_file);
-    sec.tls_ca = a.tls_ca;
-    sec.tls_cert = a.tls_cert;
-    sec.tls_key = a.tls_key;
-    sec.tls_server_name = a.tls_server_name;
-    return wire::make_channel(a.coordinator, sec);
+    return wire::make_channel(a.coordinator,
+                              wire::client_security_from_flags(a.token_file, a.tls_ca, a.tls_cert,
+                                                               a.tls_key, a.tls_server_name));
 }
 
 int fail(const std::string& msg) {
@@ -55,23 +51,6 @@ int rpc_fail(const char* what, const grpc::Status& s, const std::string& target)
     else
         std::fprintf(stderr, "umbra: error: %s: %s\n", what, s.error_message().c_str());
     return 1;
-}
-
-const char* state_name(v1::JobState s) {
-    switch (s) {
-    case v1::JOB_QUEUED:
-        return "queued";
-    case v1::JOB_RUNNING:
-        return "running";
-    case v1::JOB_DONE:
-        return "done";
-    case v1::JOB_FAILED:
-        return "failed";
-    case v1::JOB_CANCELLED:
-        return "cancelled";
-    default:
-        return "unknown";
-    }
 }
 
 // Follows a job to its end with a progress bar; returns the final status.
@@ -94,7 +73,7 @@ int watch_job(const FarmArgs& a, const std::string& job_id, bool quiet) {
     if (!s.ok()) return rpc_fail("watch", s, target);
     if (!any) return fail("watch: no status received");
     std::fprintf(stderr, "umbra: job %s %s: %d/%d frames written%s%s\n", job_id.c_str(),
-                 state_name(st.state()), st.frames_done(), st.frames_total(),
+                 wire::job_state_name(st.state()), st.frames_done(), st.frames_total(),
                  st.error().empty() ? "" : ": ", st.error().c_str());
     return st.state() == v1::JOB_DONE ? 0 : 1;
 }
@@ -206,7 +185,7 @@ int run_submit(const FarmArgs& a) {
 
 void print_job(const v1::JobStatus& j, bool frames) {
     std::printf("%-18s %-9s frames %d/%d  tasks %d/%d (%d running)  %s%s%s\n", j.job_id().c_str(),
-                state_name(j.state()), j.frames_done(), j.frames_total(), j.tasks_done(),
+                wire::job_state_name(j.state()), j.frames_done(), j.frames_total(), j.tasks_done(),
                 j.tasks_total(), j.tasks_running(), j.scene().c_str(),
                 j.error().empty() ? "" : "  error: ", j.error().c_str());
     if (frames)
@@ -248,7 +227,7 @@ int run_cancel(const FarmArgs& a) {
     v1::CancelJobResponse resp;
     const grpc::Status s = stub->CancelJob(&ctx, req, &resp);
     if (!s.ok()) return rpc_fail("cancel", s, a.coordinator);
-    std::printf("%s %s\n", a.job.c_str(), state_name(resp.state()));
+    std::printf("%s %s\n", a.job.c_str(), wire::job_state_name(resp.state()));
     return 0;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // umbra-coordinator's parts wired together: the store, the blob folder, the spool, the merger,
 // the lease sweeper and the gRPC services. main.cpp only parses flags and runs it.
+#include <algorithm>
 #include <atomic>
 #include <memory>
 #include <string>
@@ -65,6 +66,12 @@ public:
     // Time spent in each RPC's handler (/metrics, the farm-overhead benchmark).
     RpcCounters& rpc_counters() { return rpc_counters_; }
     FrameMerger& merger() { return *merger_; }
+    // "busy" (holds a lease), "idle" (asked for work recently: an idle worker's long poll
+    // returns every few seconds) or "lost" (silent longer than three heartbeats, at least 15 s).
+    const char* worker_state(const JobStore::WorkerInfo& w, double now) const {
+        if (now - w.last_seen > std::max(15.0, 0.75 * opts_.lease_seconds)) return "lost";
+        return w.task_id ? "busy" : "idle";
+    }
     // Accepted tiles: their render time (workers' wall clock) and samples, for /metrics.
     Histogram tile_seconds;
     std::atomic<uint64_t> samples_total{0}, tiles_completed{0};

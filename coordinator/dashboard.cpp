@@ -11,29 +11,13 @@
 #include "coordinator/job_paths.h"
 #include "core/io/exr_io.h"
 #include "core/io/png_io.h"
+#include "proto/wire/spec_convert.h"
 
 namespace umbra::coord {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-const char* job_state_name(v1::JobState s) {
-    switch (s) {
-    case v1::JOB_QUEUED:
-        return "queued";
-    case v1::JOB_RUNNING:
-        return "running";
-    case v1::JOB_DONE:
-        return "done";
-    case v1::JOB_FAILED:
-        return "failed";
-    case v1::JOB_CANCELLED:
-        return "cancelled";
-    default:
-        return "unknown";
-    }
-}
 
 const char* task_state_name(TaskState s) {
     switch (s) {
@@ -51,7 +35,7 @@ const char* task_state_name(TaskState s) {
 
 json job_json(const v1::JobStatus& j) {
     return {{"id", j.job_id()},
-            {"state", job_state_name(j.state())},
+            {"state", wire::job_state_name(j.state())},
             {"scene", j.scene()},
             {"frames_done", j.frames_done()},
             {"frames_total", j.frames_total()},
@@ -145,11 +129,9 @@ void add_dashboard_routes(httplib::Server& server, Coordinator& c) {
                });
     server.Get("/api/workers", [&c](const httplib::Request&, httplib::Response& r) {
         const double now = unix_now();
-        const double lost_after = std::max(15.0, 0.75 * c.options().lease_seconds);
         json list = json::array();
         for (const JobStore::WorkerInfo& w : c.store().workers()) {
-            const char* state =
-                now - w.last_seen > lost_after ? "lost" : (w.task_id ? "busy" : "idle");
+            const char* state = c.worker_state(w, now);
             list.push_back({{"id", w.id},
                             {"name", w.name},
                             {"cores", w.cores},

@@ -678,6 +678,14 @@ JobStore::TaskCounts JobStore::task_counts() {
     return c;
 }
 
+std::map<v1::JobState, int64_t> JobStore::job_counts() {
+    std::lock_guard<std::mutex> l(mu_);
+    auto r = db_.prepare("SELECT state, COUNT(*) FROM jobs GROUP BY state");
+    std::map<v1::JobState, int64_t> out;
+    while (r.step()) out[v1::JobState(r.i64(0))] = r.i64(1);
+    return out;
+}
+
 std::vector<JobStore::WorkerInfo> JobStore::workers() {
     std::lock_guard<std::mutex> l(mu_);
     auto r = db_.prepare(

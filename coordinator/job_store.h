@@ -4,6 +4,7 @@
 // leaves either the old or the new state; finished tiles live in the spool and their rows say so.
 #include <condition_variable>
 #include <cstdint>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -112,6 +113,7 @@ public:
         int64_t queue_depth = 0; // queued tasks of jobs that can still run
     };
     TaskCounts task_counts();
+    std::map<v1::JobState, int64_t> job_counts(); // one query, whatever the number of jobs
     struct WorkerInfo {
         std::string id, name, version;
         int cores = 0;

@@ -5,6 +5,7 @@
 #include "coordinator/coordinator.h"
 #include "coordinator/http_routes.h"
 #include "coordinator/job_store.h"
+#include "proto/wire/spec_convert.h"
 
 namespace umbra::coord {
 namespace {
@@ -30,34 +31,20 @@ std::string metrics_text(Coordinator& c) {
       << "umbra_tasks{state=\"done\"} " << t.done << "\n"
       << "umbra_tasks{state=\"dropped\"} " << t.dropped << "\n";
 
-    const std::map<v1::JobState, const char*> job_names = {{v1::JOB_QUEUED, "queued"},
-                                                           {v1::JOB_RUNNING, "running"},
-                                                           {v1::JOB_DONE, "done"},
-                                                           {v1::JOB_FAILED, "failed"},
-                                                           {v1::JOB_CANCELLED, "cancelled"}};
-    std::map<std::string, int> jobs;
-    for (const auto& [s, name] : job_names) jobs[name] = 0;
-    for (const v1::JobStatus& j : store.list_jobs(10000))
-        if (job_names.count(j.state())) jobs[job_names.at(j.state())]++;
-    family(m, "umbra_jobs", "gauge", "Jobs by state (the newest 10000).");
+    std::map<std::string, int64_t> jobs;
+    for (v1::JobState st :
+         {v1::JOB_QUEUED, v1::JOB_RUNNING, v1::JOB_DONE, v1::JOB_FAILED, v1::JOB_CANCELLED})
+        jobs[wire::job_state_name(st)] = 0;
+    for (const auto& [st, n] : store.job_counts()) jobs[wire::job_state_name(st)] += n;
+    family(m, "umbra_jobs", "gauge", "Jobs by state.");
     for (const auto& [name, n] : jobs) m << "umbra_jobs{state=\"" << name << "\"} " << n << "\n";
 
-    // Busy: holds a lease. Idle: asked for work recently (an idle worker's long poll returns
-    // every few seconds). Lost: silent for longer than three heartbeats or 15 s.
-    const double now = unix_now(), lost_after = std::max(15.0, 0.75 * c.options().lease_seconds);
-    int busy = 0, idle = 0, lost = 0;
-    for (const JobStore::WorkerInfo& w : store.workers()) {
-        if (now - w.last_seen > lost_after)
-            ++lost;
-        else if (w.task_id)
-            ++busy;
-        else
-            ++idle;
-    }
+    const double now = unix_now();
+    std::map<std::string, int> workers = {{"busy", 0}, {"idle", 0}, {"lost", 0}};
+    for (const JobStore::WorkerInfo& w : store.workers()) workers[c.worker_state(w, now)]++;
     family(m, "umbra_workers", "gauge", "Registered workers by state.");
-    m << "umbra_workers{state=\"busy\"} " << busy << "\n"
-      << "umbra_workers{state=\"idle\"} " << idle << "\n"
-      << "umbra_workers{state=\"lost\"} " << lost << "\n";
+    for (const auto& [name, n] : workers)
+        m << "umbra_workers{state=\"" << name << "\"} " << n << "\n";
 
     c.tile_seconds.write(m, "umbra_tile_render_seconds",
                          "Workers' wall-clock render time of accepted tiles.");

@@ -30,36 +30,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The worker's messages are written "umbra-worker: [error: ]text\n" in the code; they go out
-// through the shared logger (text or JSON lines) with the level that prefix implies.
-void log(const char* fmt, const std::string& a = "", const std::string& b = "") {
-    char buf[2048];
-    std::snprintf(buf, sizeof buf, fmt, a.c_str(), b.c_str());
-    std::string m = buf;
-    while (!m.empty() && m.back() == '\n') m.pop_back();
-    const std::string prefix = "umbra-worker: ";
-    if (m.rfind(prefix, 0) == 0) m = m.substr(prefix.size());
-    if (m.rfind("error: ", 0) == 0)
-        log_error(m.substr(7));
-    else if (m.find("failed") != std::string::npos)
-        log_warning(m);
-    else
-        log_info(m);
-}
-
 uint64_t memory_bytes() {
     const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
     return pages > 0 && size > 0 ? uint64_t(pages) * uint64_t(size) : 0;
 }
 
 wire::ClientSecurity client_security(const WorkerOptions& o) {
-    wire::ClientSecurity sec;
-    if (!o.token_file.empty()) sec.token = wire::read_token_file(o.token_file);
-    sec.tls_ca = o.tls_ca;
-    sec.tls_cert = o.tls_cert;
-    sec.tls_key = o.tls_key;
-    sec.tls_server_name = o.tls_server_name;
-    return sec;
+    return wire::client_security_from_flags(o.token_file, o.tls_ca, o.tls_cert, o.tls_key,
+                                            o.tls_server_name);
 }
 
 // The scene of one (job, frame), kept between that frame's tasks: reloading a 1 GB VDB per tile
@@ -137,7 +115,7 @@ private:
         if (!health_ || port == 0)
             throw std::runtime_error("--health: cannot listen on " + o_.health);
         set_serving(false);
-        log("umbra-worker: health service on %s%s\n", o_.health);
+        log_info("health service on " + o_.health);
     }
     void set_serving(bool serving) {
         if (health_ && health_->GetHealthCheckService())
@@ -152,8 +130,8 @@ private:
             if (o_.idle_exit_seconds > 0 &&
                 std::chrono::duration<double>(Clock::now() - last_work).count() >
                     o_.idle_exit_seconds) {
-                log("umbra-worker: idle for %s s: leaving (--idle-exit)%s\n",
-                    std::to_string(int(o_.idle_exit_seconds)));
+                log_info(
+                    strprintf("idle for %d s: leaving (--idle-exit)", int(o_.idle_exit_seconds)));
                 break;
             }
             v1::LeaseTaskResponse lease;
@@ -183,7 +161,7 @@ private:
                 break;
             }
             if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
-                log("umbra-worker: error: the coordinator refused us: %s%s\n", s.error_message());
+                log_error("the coordinator refused us: " + s.error_message());
                 return 1;
             }
             if (s.error_code() == grpc::StatusCode::NOT_FOUND) {
@@ -192,7 +170,7 @@ private:
                 continue;
             }
             if (!s.ok()) {
-                log("umbra-worker: lease failed: %s%s\n", s.error_message());
+                log_warning("lease failed: " + s.error_message());
                 sleep_for(wait);
                 wait = std::min(2.0, wait * 1.5);
                 continue;
@@ -248,16 +226,16 @@ private:
                     id_ = resp.worker_id();
                 }
                 heartbeat_seconds_ = std::max(1, resp.heartbeat_seconds());
-                log("umbra-worker: registered as %s with %s\n", id_, o_.coordinator);
+                log_info("registered as " + id_ + " with " + o_.coordinator);
                 return true;
             }
             if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
-                log("umbra-worker: error: %s refused us: %s\n", o_.coordinator, s.error_message());
+                log_error(o_.coordinator + " refused us: " + s.error_message());
                 refused_ = true;
                 return false;
             }
-            log("umbra-worker: cannot register with %s: %s; retrying\n", o_.coordinator,
-                s.error_message());
+            log_info("cannot register with " + o_.coordinator + ": " + s.error_message() +
+                     "; retrying");
             sleep_for(wait);
             wait = std::min(5.0, wait * 2);
         }
@@ -390,10 +368,10 @@ private:
         heartbeat.join();
         if (!error.empty()) {
             if (error == "lease revoked")
-                log("umbra-worker: task %s stopped: %s (job cancelled or lease expired)\n",
-                    std::to_string(lease.task_id()), error);
+                log_info(strprintf("task %lld stopped: %s (job cancelled or lease expired)",
+                                   (long long)lease.task_id(), error.c_str()));
             else {
-                log("umbra-worker: task failed: %s%s\n", error);
+                log_warning("task failed: " + error);
                 report_failure(id_, lease.task_id(), lease.lease_id(), error, released);
             }
             // A scene that failed to build is not kept.
@@ -428,13 +406,13 @@ private:
         }
         if (s.ok()) {
             // A retried upload whose first try had landed is "already done": not rendered twice.
-            log(accepted ? "umbra-worker: task %s done (lease %s)\n"
-                         : "umbra-worker: task %s was already done (lease %s)\n",
-                std::to_string(r.task_id), r.lease_id);
+            log_info(strprintf(accepted ? "task %lld done (lease %s)"
+                                        : "task %lld was already done (lease %s)",
+                               (long long)r.task_id, r.lease_id.c_str()));
             return;
         }
         const std::string error = "uploading the result failed: " + s.error_message();
-        log("umbra-worker: %s%s\n", error);
+        log_warning(error);
         if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
             s.error_code() != grpc::StatusCode::FAILED_PRECONDITION)
             report_failure(r.worker_id, r.task_id, r.lease_id, error, false);

@@ -34,6 +34,18 @@ std::string read_token_file(const std::string& path) {
     return t;
 }
 
+ClientSecurity client_security_from_flags(const std::string& token_file, const std::string& tls_ca,
+                                          const std::string& tls_cert, const std::string& tls_key,
+                                          const std::string& tls_server_name) {
+    ClientSecurity sec;
+    if (!token_file.empty()) sec.token = read_token_file(token_file);
+    sec.tls_ca = tls_ca;
+    sec.tls_cert = tls_cert;
+    sec.tls_key = tls_key;
+    sec.tls_server_name = tls_server_name;
+    return sec;
+}
+
 std::shared_ptr<grpc::ServerCredentials> server_credentials(const ServerSecurity& s) {
     if (s.tls_cert.empty() != s.tls_key.empty())
         throw std::runtime_error("--tls-cert and --tls-key go together");

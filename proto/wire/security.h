@@ -32,6 +32,11 @@ struct ServerSecurity {
 // The token in `path`, trimmed. Throws std::runtime_error naming the file if it is missing,
 // unreadable or empty.
 std::string read_token_file(const std::string& path);
+// What the --token-file/--tls-* flags of a client or worker ask for; the token is read from
+// `token_file` when one is given (throws naming the file if it cannot be).
+ClientSecurity client_security_from_flags(const std::string& token_file, const std::string& tls_ca,
+                                          const std::string& tls_cert, const std::string& tls_key,
+                                          const std::string& tls_server_name);
 // A whole PEM (or any small text) file; throws naming the file.
 std::string read_small_file(const std::string& path, const char* what);
 

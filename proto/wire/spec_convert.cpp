@@ -50,4 +50,21 @@ void to_proto(const TileTask& t, v1::TileTask* p) {
     p->set_sample_begin(t.sample_begin), p->set_sample_end(t.sample_end);
 }
 
+const char* job_state_name(v1::JobState s) {
+    switch (s) {
+    case v1::JOB_QUEUED:
+        return "queued";
+    case v1::JOB_RUNNING:
+        return "running";
+    case v1::JOB_DONE:
+        return "done";
+    case v1::JOB_FAILED:
+        return "failed";
+    case v1::JOB_CANCELLED:
+        return "cancelled";
+    default:
+        return "unknown";
+    }
+}
+
 } // namespace umbra::wire
