@@ -80,6 +80,33 @@ int watch_job(const FarmArgs& a, const std::string& job_id, bool quiet) {
     return st.state() == v1::JOB_DONE ? 0 : 1;
 }
 
+// Where a job's files live relative to each other: the deepest common folder of the scene and
+// its assets, lexically (as the scene's relative names resolve).
+struct JobRoot {
+    std::string root;       // absolute
+    std::string scene_name; // the scene's path below root
+    std::string name_of(const std::string& path) const {
+        return fs::absolute(path).lexically_normal().lexically_relative(root).string();
+    }
+};
+
+JobRoot job_root(const std::string& scene, const std::vector<SceneAsset>& files) {
+    const fs::path scene_abs = fs::absolute(scene).lexically_normal();
+    fs::path root = scene_abs.parent_path();
+    for (const SceneAsset& f : files) {
+        const fs::path p = fs::absolute(f.path).lexically_normal();
+        fs::path common;
+        for (auto ri = root.begin(), pi = p.begin(); ri != root.end() && pi != p.end() && *ri == *pi;
+             ++ri, ++pi)
+            common /= *ri;
+        root = common;
+    }
+    JobRoot r;
+    r.root = root.string();
+    r.scene_name = scene_abs.lexically_relative(root).string();
+    return r;
+}
+
 int run_submit(const FarmArgs& a) {
     JobSpec spec;
     spec.spp = a.spp;
@@ -109,15 +136,19 @@ int run_submit(const FarmArgs& a) {
     } catch (const std::exception& e) {
         return fail(e.what());
     }
-    const std::string scene_name = fs::path(a.scene).filename().string();
+    // The job's root: the deepest folder holding the scene and every file it names (which may
+    // sit beside the scene's folder, as "../cache/smoke.vdb"). Names are relative to it; the
+    // scene's own name keeps its folder, so its relative names resolve as on this machine.
+    const JobRoot root = job_root(a.scene, files);
     v1::SubmitJobRequest req;
     *req.mutable_spec() = wire::to_proto(spec);
-    req.set_scene(scene_name);
+    req.set_scene(root.scene_name);
     auto channel = connect(a);
     if (a.shared) {
-        req.set_shared_root(fs::absolute(a.scene).parent_path().lexically_normal().string());
+        req.set_shared_root(root.root);
     } else {
-        files.push_back({scene_name, a.scene, "(the scene)"});
+        for (SceneAsset& f : files) f.name = root.name_of(f.path);
+        files.push_back({root.scene_name, a.scene, "(the scene)"});
         auto assets = v1::AssetService::NewStub(channel);
         v1::HasBlobsRequest has;
         for (const SceneAsset& f : files) {

@@ -26,6 +26,10 @@ std::string asset_name_problem(const std::string& name) {
     return "";
 }
 
+std::string job_asset_name(const std::string& scene_name, const std::string& written) {
+    return (fs::path(scene_name).parent_path() / fs::path(written)).lexically_normal().string();
+}
+
 std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int first, int last,
                                           bool portable,
                                           const std::map<std::string, std::string>* available,
@@ -50,21 +54,26 @@ std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int fir
                                 fs::path(per_frame ? expand_frame_pattern(pattern, f) : pattern)
                                     .lexically_normal()
                                     .string();
-                            if (portable) {
-                                const std::string problem = asset_name_problem(name);
-                                if (!problem.empty())
-                                    n.fail(problem + " (a farm job ships the scene's folder; "
-                                                     "use a shared filesystem for other files)");
-                            }
-                            if (!seen.insert(name).second) continue;
+                            if (portable && fs::path(name).is_absolute())
+                                n.fail("'" + name +
+                                       "' is an absolute path (a farm job ships files named "
+                                       "relative to the scene; use a shared filesystem for "
+                                       "absolute ones)");
                             if (available) {
-                                const auto found = available->find(name);
+                                const std::string job_name = job_asset_name(display_name, name);
+                                if (const std::string problem = asset_name_problem(job_name);
+                                    !problem.empty())
+                                    n.fail("'" + name + "': " + problem);
+                                if (!seen.insert(job_name).second) continue;
+                                const auto found = available->find(job_name);
                                 if (found == available->end())
-                                    n.fail("asset '" + name + "' was not submitted with the job" +
+                                    n.fail("asset '" + job_name +
+                                           "' was not submitted with the job" +
                                            (per_frame ? " (frame " + std::to_string(f) + ")" : ""));
-                                out.push_back({name, found->second, p});
+                                out.push_back({job_name, found->second, p});
                                 continue;
                             }
+                            if (!seen.insert(name).second) continue;
                             const fs::path full = fs::path(name).is_absolute()
                                                       ? fs::path(name)
                                                       : (base / name).lexically_normal();

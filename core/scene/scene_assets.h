@@ -13,14 +13,21 @@ struct SceneAsset {
     std::string json_path; // where the scene names it, for messages
 };
 
-// Throws SceneError (file, JSON path, problem) for a missing file or, when `portable`, a name
-// that is absolute or leaves the scene's folder (such a scene cannot be shipped as a job).
-// With `available` (asset name -> local file, the farm's store), names are looked up there
-// instead of on disk; `display_name` names the scene in messages.
+// Throws SceneError (file, JSON path, problem) for a missing file or, when `portable`, an
+// absolute name (such a scene cannot be shipped as a job: names are relative to the scene).
+// With `available` (job asset name -> local file, the farm's store), names are looked up there
+// instead of on disk, by job_asset_name(display_name, name), and a name that leaves the job's
+// root is refused; `display_name` is then the scene's own job name, and names it in messages.
+// The returned names are job names when `available` is given, otherwise as written.
 std::vector<SceneAsset>
 list_scene_assets(const std::string& scene_path, int first_frame, int last_frame, bool portable,
                   const std::map<std::string, std::string>* available = nullptr,
                   const std::string& display_name = "");
+
+// A job ships its files under one root: the scene is a name there (e.g. "shots/a/scene.json")
+// and what it writes ("../cache/smoke.vdb") resolves against its folder there
+// ("shots/cache/smoke.vdb"), lexically. Not checked: see asset_name_problem().
+std::string job_asset_name(const std::string& scene_name, const std::string& written);
 
 // "" when `name` is a relative path that stays inside its folder; otherwise the problem.
 std::string asset_name_problem(const std::string& name);

@@ -9,6 +9,7 @@
 
 #include "core/media/homogeneous_medium.h"
 #include "core/media/vdb_medium.h"
+#include "core/scene/scene_assets.h"
 #include "core/scene/sequence.h"
 
 namespace umbra {
@@ -50,7 +51,8 @@ private:
         if (f.empty()) n.fail("file name is empty");
         if (options_.on_asset) options_.on_asset(f);
         if (options_.assets) {
-            const auto it = options_.assets->find(fs::path(f).lexically_normal().string());
+            // Names resolve against the scene's folder inside the job (scene_assets.h).
+            const auto it = options_.assets->find(job_asset_name(options_.display_name, f));
             if (it == options_.assets->end())
                 n.fail("asset '" + f + "' is not among the job's assets");
             return it->second;

@@ -27,11 +27,13 @@ struct SceneEdits {
 struct LoadOptions {
     static constexpr int kFirstFrame = INT32_MIN;
     int frame = kFirstFrame; // kFirstFrame: the first of `render.frames` (1 without a range)
-    // Asset name as written in the scene (frame pattern expanded, lexically normal) -> local
-    // file. Set by the farm, whose assets live in a content-addressed store; null: names
-    // resolve against the scene's folder.
+    // Job asset name (job_asset_name(display_name, name as written, frame pattern expanded))
+    // -> local file. Set by the farm, whose assets live in a content-addressed store; null:
+    // names resolve against the scene's folder.
     const std::map<std::string, std::string>* assets = nullptr;
-    std::string display_name; // names the scene in messages instead of its path (farm blobs)
+    // Names the scene in messages instead of its path (farm blobs); with `assets`, the scene's
+    // own job name, which the names it writes are relative to.
+    std::string display_name;
     // Called with each asset's name just before the file is read: a process that validates
     // untrusted assets reports it, so that a crash or a limit hit can name the file.
     std::function<void(const std::string& name)> on_asset;

@@ -94,6 +94,60 @@ TEST(FarmTextures, ATexturedSceneRendersOnTheFarmBitIdenticalToLocal) {
     EXPECT_NE(out.find("checker.png"), std::string::npos) << out;
 }
 
+// A scene naming files beside its folder ("../../textures/checker.png", as a shot folder next
+// to a shared library of textures and caches): `umbra submit` ships them under the common root,
+// the names relative to it, and the frame is bit-identical to a local render. An absolute name
+// is refused with the JSON path, before anything is uploaded.
+TEST(FarmTextures, FilesOutsideTheScenesFolderTravelUnderTheirCommonRoot) {
+    const std::string dir = make_temp_dir("farm_outside");
+    std::filesystem::create_directories(dir + "/project/library/textures");
+    std::filesystem::create_directories(dir + "/project/shots/sh010");
+    write_checker(dir + "/project/library/textures/checker.png");
+    std::string scene = kScene;
+    const std::string from = "textures/checker.png", to = "../../library/textures/checker.png";
+    for (size_t at; (at = scene.find("\"" + from)) != std::string::npos;)
+        scene.replace(at + 1, from.size(), to);
+    write_file(dir + "/project/shots/sh010", "scene.json", scene);
+    LoopbackFarm farm(dir);
+    ASSERT_FALSE(farm.target.empty()) << "the coordinator did not start; see " << dir;
+    std::string out;
+    ASSERT_EQ(run_command("timeout 120 " + std::string(UMBRA_CLI) + " submit " + dir +
+                              "/project/shots/sh010/scene.json --coordinator " + farm.target +
+                              " --tile 32 -o outside.exr --wait 2>&1",
+                          &out),
+              0)
+        << out;
+    ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " render " + dir +
+                              "/project/shots/sh010/scene.json -o " + dir +
+                              "/local.exr -q --no-preview 2>&1",
+                          &out),
+              0)
+        << out;
+    expect_identical_exr(dir + "/out/outside.exr", dir + "/local.exr");
+    ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " status --coordinator " + farm.target +
+                              " 2>&1",
+                          &out),
+              0)
+        << out;
+    EXPECT_NE(out.find("shots/sh010/scene.json"), std::string::npos)
+        << "the scene keeps its folder below the root\n"
+        << out;
+
+    std::string absolute = scene;
+    for (size_t at; (at = absolute.find(to)) != std::string::npos;)
+        absolute.replace(at, to.size(), dir + "/project/library/textures/checker.png");
+    write_file(dir + "/project/shots/sh010", "absolute.json", absolute);
+    EXPECT_NE(run_command("timeout 60 " + std::string(UMBRA_CLI) + " submit " + dir +
+                              "/project/shots/sh010/absolute.json --coordinator " + farm.target +
+                              " -o abs.exr 2>&1",
+                          &out),
+              0);
+    EXPECT_NE(out.find("materials.checker.albedo.texture: '" + dir +
+                       "/project/library/textures/checker.png' is an absolute path"),
+              std::string::npos)
+        << out;
+}
+
 // The fire scene: a Blender-style grid set per frame (density, flame, temperature, colour) and a
 // textured principled floor travel as assets; two frames render on the farm bit-identical to
 // local renders.
