@@ -63,10 +63,8 @@ bench: build
 	$(BUILD)/bench/umbra_bench
 
 # The Blender add-on as an installable zip (Edit > Preferences > Add-ons > Install).
-blender-addon:
-	mkdir -p $(BUILD)
-	rm -f $(BUILD)/umbra_blender.zip
-	cd blender && python3 -c "import zipfile,os; z=zipfile.ZipFile('../$(BUILD)/umbra_blender.zip','w',zipfile.ZIP_DEFLATED); [z.write(os.path.join('umbra_blender',f)) for f in sorted(os.listdir('umbra_blender')) if f.endswith('.py')]"
+blender-addon: configure
+	cmake --build $(BUILD) --target blender_addon
 	@echo "wrote $(BUILD)/umbra_blender.zip"
 
 clean:

@@ -11,8 +11,9 @@ target_compile_definitions(umbra_tests PRIVATE
   UMBRA_CLI="$<TARGET_FILE:umbra>"
   UMBRA_COORDINATOR="$<TARGET_FILE:umbra-coordinator>"
   UMBRA_WORKER="$<TARGET_FILE:umbra-worker>"
-  UMBRA_VALIDATE="$<TARGET_FILE:umbra-validate>")
-add_dependencies(umbra_tests umbra umbra-coordinator umbra-validate umbra-worker scene_assets)
+  UMBRA_VALIDATE="$<TARGET_FILE:umbra-validate>"
+  UMBRA_ADDON_ZIP="${PROJECT_BINARY_DIR}/umbra_blender.zip")
+add_dependencies(umbra_tests umbra umbra-coordinator umbra-validate umbra-worker scene_assets blender_addon)
 gtest_discover_tests(umbra_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # The dashboard in headless Chromium over WebDriver (Debian's chromium + chromium-driver).

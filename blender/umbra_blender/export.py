@@ -54,6 +54,7 @@ class Exporter:
         self.objects = []
         self.lights = []
         self.copied = {}
+        self.written = set()  # absolute paths of the files this export wrote
         self.names = set()
 
     # ---- messages -------------------------------------------------------------------------
@@ -72,20 +73,34 @@ class Exporter:
         return n
 
     # ---- assets ---------------------------------------------------------------------------
-    def asset(self, path, name=None):
-        """Copies a file into assets/ once; returns its path relative to the scene file."""
+    def asset(self, path, folder=None):
+        """Copies a file into assets/ (or assets/FOLDER/, for a sequence: its frames keep their
+        names, so the frame digits stay where the pattern finds them) once per export; returns
+        its path relative to the scene file. Names are unique within this export; a file left
+        by an earlier export to the same folder is overwritten, not dodged (a re-export keeps
+        its names), and not copied again when it is already the same size and age."""
         path = os.path.abspath(bpy.path.abspath(path))
         if path in self.copied:
             return self.copied[path]
-        os.makedirs(self.assets, exist_ok=True)
-        base = name or os.path.basename(path)
-        dest, i = os.path.join(self.assets, base), 1
-        while os.path.exists(dest) and os.path.abspath(dest) != path:
+        where = os.path.join(self.assets, folder) if folder else self.assets
+        os.makedirs(where, exist_ok=True)
+        base = os.path.basename(path)
+        dest, i = os.path.join(where, base), 1
+        while os.path.abspath(dest) in self.written and os.path.abspath(dest) != path:
             stem, ext = os.path.splitext(base)
             i += 1
-            dest = os.path.join(self.assets, "%s.%d%s" % (stem, i, ext))
-        if os.path.abspath(dest) != path:
-            shutil.copyfile(path, dest)
+            dest = os.path.join(where, "%s.%d%s" % (stem, i, ext))
+        dest = os.path.abspath(dest)
+        self.written.add(dest)
+        if dest != path:
+            src = os.stat(path)
+            try:
+                old = os.stat(dest)
+                same = old.st_size == src.st_size and int(old.st_mtime) == int(src.st_mtime)
+            except OSError:
+                same = False
+            if not same:
+                shutil.copy2(path, dest)
         rel = os.path.relpath(dest, self.out_dir).replace(os.sep, "/")
         self.copied[path] = rel
         return rel

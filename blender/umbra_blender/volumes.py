@@ -75,11 +75,14 @@ def medium_from_node(node, ex, owner, fluid):
     absorption = value("Absorption Color")
     if any(c > 0 for c in absorption[:3]):
         ex.warn(owner, "Principled Volume absorption colour is not supported; ignored")
-    if node.density_attribute not in ("density", ""):
-        m["grid"] = node.density_attribute
-    if node.color_attribute:
-        m["color_grid"] = node.color_attribute
-        if fluid and node.color_attribute == "color":
+    # The attribute names are string inputs of the node in Blender 3.4.
+    density_attribute = node.inputs["Density Attribute"].default_value
+    color_attribute = node.inputs["Color Attribute"].default_value
+    if density_attribute not in ("density", ""):
+        m["grid"] = density_attribute
+    if color_attribute:
+        m["color_grid"] = color_attribute
+        if fluid and color_attribute == "color":
             m["color_premultiplied"] = True
     strength = float(value("Emission Strength"))
     if strength > 0:
@@ -102,7 +105,7 @@ def medium_from_node(node, ex, owner, fluid):
             m["temperature_scale"] = round(t * (hi - lo), 6)
             m["temperature_offset"] = round(t * lo, 6)
         else:
-            attr = node.temperature_attribute or "temperature"
+            attr = node.inputs["Temperature Attribute"].default_value or "temperature"
             m["temperature_grid"] = attr
             m["temperature_scale"] = round(t, 6)
         m["blackbody_intensity"] = round(bb, 6)
@@ -143,7 +146,7 @@ def export(ex, obj, matrix):
             ex.warn(obj.name, "no baked OpenVDB cache frame found in %s; skipped" % data)
             return
         for p in files:
-            ex.asset(p)
+            ex.asset(p, folder=name)
         rel = sequence_pattern(ex.copied[os.path.abspath(files[0])], first)
         # Placement: see the module's comment. The mesh of the domain is the box it fills.
         local = [mathutils.Vector(c) for c in obj.bound_box]
@@ -168,7 +171,7 @@ def export(ex, obj, matrix):
                 n = f - vol.frame_start + 1 + vol.frame_offset
                 p = pattern.replace("#" * pattern.count("#"), str(n).zfill(pattern.count("#")))
                 if os.path.isfile(p):
-                    copied = ex.asset(p)
+                    copied = ex.asset(p, folder=name)
                     found = found or copied
                 else:
                     ex.warn(obj.name, "volume sequence frame %d is missing (%s)" % (f, p))

@@ -6,13 +6,21 @@
 //    proves the light units, the axes and transforms, the camera and the texture's colour space
 //    (each measured separately while building it: a diffuse-only scene agrees within 0.2%);
 //  - what it cannot export (a Toon BSDF, a hair system, a missing cache frame, a missing volume
-//    file) is one warning line per object naming what was skipped, and the rest still renders.
+//    file) is one warning line per object naming what was skipped, and the rest still renders;
+//  - the artist's round trip: a mantaflow smoke sim baked headless, its domain in "Umbra
+//    Casters", rendered through the installed add-on's operators on this computer and on a
+//    loopback farm of a coordinator and two workers, fetched, imported into the compositor, and
+//    composited with the smoke's shadow removed, faded and tinted: the compositor's output is the
+//    layers' arithmetic, the shadow on the floor comes back, the plume itself does not change.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "core/io/exr_io.h"
+#include "tests/farm_processes.h" // protobuf before OpenImageIO, whose byte-swap macros it trips on
 #include "tests/test_support.h"
+
+#include <OpenImageIO/imageio.h>
 
 namespace umbra::test {
 namespace {
@@ -115,6 +123,153 @@ TEST(BlenderRoundTrip, EverythingSkippedIsOneWarningLineNamingIt) {
                           &out),
               0)
         << out;
+}
+
+// An image's RGB planes, from part `part` of an EXR (the first when empty).
+struct Rgb {
+    int w = 0, h = 0;
+    std::vector<float> px; // w * h * 3
+    float lum(size_t i) const {
+        return 0.2126f * px[3 * i] + 0.7152f * px[3 * i + 1] + 0.0722f * px[3 * i + 2];
+    }
+};
+
+Rgb rgb_of(const std::string& path, const std::string& part = "") {
+    for (const ExrPartData& p : read_exr(path)) {
+        if (!part.empty() && p.name != part) continue;
+        const Image& img = p.image;
+        int ch[3] = {-1, -1, -1};
+        for (size_t c = 0; c < img.channel_names.size(); ++c) {
+            const char last = img.channel_names[c].back();
+            if (last == 'R') ch[0] = int(c);
+            if (last == 'G') ch[1] = int(c);
+            if (last == 'B') ch[2] = int(c);
+        }
+        Rgb out;
+        out.w = img.width, out.h = img.height;
+        const size_t nc = img.channel_names.size();
+        for (size_t i = 0; i < size_t(img.width) * size_t(img.height); ++i)
+            for (int c : ch) out.px.push_back(c < 0 ? 0.f : img.data[i * nc + size_t(c)]);
+        return out;
+    }
+    throw std::runtime_error(path + ": no part " + part);
+}
+
+// Mean luminance of an 8-bit PNG over the pixels of `mask`.
+double png_mean(const std::string& path, const std::vector<bool>& mask) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw std::runtime_error(path + ": cannot open");
+    const OIIO::ImageSpec& spec = in->spec();
+    std::vector<unsigned char> px(size_t(spec.width) * spec.height * spec.nchannels);
+    in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, px.data());
+    double sum = 0, n = 0;
+    for (size_t i = 0; i < mask.size() && i < size_t(spec.width) * spec.height; ++i)
+        if (mask[i]) {
+            const unsigned char* p = &px[i * size_t(spec.nchannels)];
+            sum += 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2], n += 1;
+        }
+    return n > 0 ? sum / n : 0;
+}
+
+TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
+    ASSERT_TRUE(have_blender()) << "Debian's blender is missing (deploy/install-deps.sh)";
+    const std::string dir = make_temp_dir("blender_farm");
+    std::string out;
+    ASSERT_EQ(run_command("timeout 300 blender -b --python " + kRoot +
+                              "/tests/blender/smoke_scene.py -- " + dir + "/shot 2>&1",
+                          &out),
+              0)
+        << out;
+    Process coordinator({UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file",
+                         dir + "/port", "--data", dir + "/data", "--output-root", dir + "/out",
+                         "--validator", UMBRA_VALIDATE},
+                        dir + "/coordinator.log");
+    const std::string port = wait_for_file(dir + "/port", 20);
+    ASSERT_FALSE(port.empty()) << "the coordinator did not start; see " << dir;
+    const std::string target = "127.0.0.1:" + port;
+    std::vector<std::unique_ptr<Process>> workers;
+    for (const char* name : {"w1", "w2"})
+        workers.push_back(std::make_unique<Process>(
+            std::vector<std::string>{UMBRA_WORKER, "--coordinator", target, "--threads", "1",
+                                     "--cache", dir + "/cache-" + name, "--name", name},
+            dir + "/" + name + ".log"));
+    const std::string work = dir + "/work";
+    ASSERT_EQ(run_command("BLENDER_USER_SCRIPTS=" + dir + "/bl/scripts BLENDER_USER_CONFIG=" +
+                              dir + "/bl/config timeout 600 blender -b " + dir +
+                              "/shot/smoke.blend --python " + kRoot +
+                              "/tests/blender/farm_round_trip.py -- " + UMBRA_ADDON_ZIP + " " +
+                              UMBRA_CLI + " " + target + " " + work + " smoke 2>&1",
+                          &out),
+              0)
+        << out;
+    ASSERT_NE(out.find("farm_round_trip: ok"), std::string::npos) << out;
+
+    // Eight frames came back from the farm; the local render of frame 8 is the same frame.
+    const std::string frames = work + "/farm/Scene/render/Scene.";
+    for (int f = 1; f <= 8; ++f) {
+        const std::string name = frames + "000" + std::to_string(f);
+        EXPECT_TRUE(std::filesystem::exists(name + ".exr")) << name;
+        EXPECT_TRUE(std::filesystem::exists(name + ".png")) << name << ": fetch writes previews";
+    }
+    expect_identical_exr(frames + "0008.exr", work + "/local/Scene/render/Scene.0008.exr");
+
+    // The compositor's output is the layers' arithmetic (docs/compositing.md; the node group's
+    // formula in blender/umbra_blender/compositor.py).
+    const Rgb main = rgb_of(frames + "0008.exr", "rgba");
+    const Rgb layer = rgb_of(frames + "0008.exr", "shadow_smoke");
+    const Rgb comp_main = rgb_of(work + "/comp_main.exr"), removed = rgb_of(work + "/comp_removed.exr"),
+              tinted = rgb_of(work + "/comp_tinted.exr");
+    ASSERT_EQ(removed.w, main.w);
+    ASSERT_EQ(removed.h, main.h);
+    const float tint[3] = {0.25f, 0.45f, 1.0f};
+    double worst[3] = {0, 0, 0};
+    for (size_t i = 0; i < main.px.size(); ++i) {
+        const float I = main.px[i], S = layer.px[i];
+        const float want[3] = {I, I + S, I + S * (1 - 0.5f * tint[i % 3])};
+        const float got[3] = {comp_main.px[i], removed.px[i], tinted.px[i]};
+        for (int k = 0; k < 3; ++k)
+            worst[k] = std::max(worst[k], double(std::abs(got[k] - want[k]) / (1e-3f + want[k])));
+    }
+    EXPECT_LT(worst[0], 1e-4) << "untouched controls give the main image";
+    EXPECT_LT(worst[1], 1e-4) << "Remove = 1 gives I + S";
+    EXPECT_LT(worst[2], 1e-4) << "Fade 0.5 and a blue tint give I + S (1 - 0.5 tint)";
+
+    // The shadow on the floor comes back: where the layer holds a fifth of the light or more,
+    // the composite is brighter (also in the PNG an artist looks at).
+    const size_t n = size_t(main.w) * size_t(main.h);
+    std::vector<bool> shadow(n), plume(n);
+    double shadow_main = 0, shadow_removed = 0, count = 0;
+    for (size_t i = 0; i < n; ++i)
+        if (layer.lum(i) > 0.2f * main.lum(i)) {
+            shadow[i] = true;
+            shadow_main += comp_main.lum(i), shadow_removed += removed.lum(i), count += 1;
+        }
+    ASSERT_GT(count, 0.01 * double(n)) << "the plume casts a shadow on the floor";
+    EXPECT_GT(shadow_removed, 1.3 * shadow_main);
+    EXPECT_GT(png_mean(work + "/comp_removed.png", shadow),
+              1.15 * png_mean(work + "/comp_main.png", shadow));
+
+    // The plume is unchanged: where the camera sees it against the sky (a render of the frame
+    // without the smoke shows the sky there), the composite is the main image but for the light
+    // the smoke gets from the floor, which is brighter without the shadow (measured: +1.2%).
+    // Without catchers the layer there would hold what the plume hides (the sky behind it).
+    ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " render " + work +
+                              "/farm/Scene/scene.json --frames 8 --remove smoke -q "
+                              "--no-preview -o " + dir + "/no_smoke.exr 2>&1",
+                          &out),
+              0)
+        << out;
+    const Rgb bare = rgb_of(dir + "/no_smoke.exr", "rgba");
+    const float sky = bare.lum(0); // the top-left pixel sees the sky
+    double plume_main = 0, plume_removed = 0, plume_count = 0;
+    for (size_t i = 0; i < n; ++i)
+        if (std::abs(bare.lum(i) - sky) < 1e-4f * sky && std::abs(main.lum(i) - sky) > 0.1f * sky) {
+            plume[i] = true;
+            plume_main += comp_main.lum(i), plume_removed += removed.lum(i), plume_count += 1;
+        }
+    ASSERT_GT(plume_count, 0.02 * double(n)) << "the plume is seen against the sky";
+    EXPECT_NEAR(plume_removed / plume_main, 1.0, 0.03)
+        << "removing the smoke's shadow leaves the smoke as it looks (default catchers)";
 }
 
 } // namespace

@@ -1,0 +1,96 @@
+"""The artist's round trip, headless (tests/blender/test_blender_round_trip.cpp), on a saved
+.blend whose casters are set (tests/blender/smoke_scene.py):
+
+  1. install the add-on's zip and enable it, as an artist would; set its preferences (the umbra
+     executable, the coordinator, a job folder);
+  2. "Render with Umbra" on this computer, the current frame (frame 8);
+  3. "Render on the farm", the whole animation: export, submit, watch, fetch, import: the frames
+     become a multilayer image sequence in the compositor with the "Umbra Shadow Layers" group
+     wired to the Composite node;
+  4. on frame 8, render the compositor three ways into OUT_DIR: as rendered (comp_main), the
+     caster's shadow removed (comp_removed) and faded by half and tinted blue (comp_tinted), each
+     as a float EXR (checked against the layers' arithmetic) and a PNG (to look at).
+
+  blender -b SCENE.blend --python tests/blender/farm_round_trip.py -- \
+      ADDON_ZIP UMBRA COORDINATOR OUT_DIR CASTER [WxH SPP]
+
+Run with BLENDER_USER_SCRIPTS and BLENDER_USER_CONFIG pointing into OUT_DIR, so the install does
+not touch the user's Blender. Exits non-zero with a message on any failure.
+"""
+import os
+import sys
+import traceback
+
+import bpy
+
+
+def fail(msg):
+    print("farm_round_trip: %s" % msg, file=sys.stderr)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(1)
+
+
+def main():
+    args = sys.argv[sys.argv.index("--") + 1:]
+    zip_path, umbra, coordinator, out, caster = args[:5]
+    scene = bpy.context.scene
+    if len(args) >= 7:  # a bigger picture for the documentation
+        w, h = args[5].split("x")
+        scene.render.resolution_x, scene.render.resolution_y = int(w), int(h)
+        scene.cycles.samples = int(args[6])
+    os.makedirs(out, exist_ok=True)
+
+    bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
+    bpy.ops.preferences.addon_enable(module="umbra_blender")
+    prefs = bpy.context.preferences.addons["umbra_blender"].preferences
+    prefs.umbra_path = umbra
+    prefs.coordinator = coordinator
+
+    scene.frame_set(8)
+    prefs.job_folder = os.path.join(out, "local")
+    if bpy.ops.umbra.render(where="LOCAL", animation=False) != {"FINISHED"}:
+        fail("the local render did not finish")
+    prefs.job_folder = os.path.join(out, "farm")
+    if bpy.ops.umbra.render(where="FARM", animation=True) != {"FINISHED"}:
+        fail("the farm render did not finish")
+
+    tree = scene.node_tree
+    group = tree.nodes.get("Umbra Shadow Layers")
+    if group is None:
+        fail("no Umbra Shadow Layers node in the compositor after the import")
+    image = tree.nodes["Umbra Image"].image
+    if image.source != "SEQUENCE":
+        fail("the farm's eight frames were not loaded as a sequence (%s)" % image.source)
+    comp = next(n for n in tree.nodes if n.type == "COMPOSITE")
+    if not comp.inputs["Image"].is_linked or comp.inputs["Image"].links[0].from_node != group:
+        fail("the Composite node is not fed by the Umbra Shadow Layers group")
+    remove, fade, tint = (group.inputs["%s %s" % (caster, c)] for c in ("Remove", "Fade", "Tint"))
+
+    scene.frame_set(8)
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    settings = scene.render.image_settings
+    for name, (r, f, t) in (("comp_main", (0, 0, (1, 1, 1, 1))),
+                            ("comp_removed", (1, 0, (1, 1, 1, 1))),
+                            ("comp_tinted", (0, 0.5, (0.25, 0.45, 1, 1)))):
+        remove.default_value, fade.default_value, tint.default_value = r, f, t
+        for fmt, ext in (("OPEN_EXR", "exr"), ("PNG", "png")):
+            settings.file_format = fmt
+            if fmt == "OPEN_EXR":
+                settings.color_depth = "32"
+            else:
+                settings.color_depth = "8"
+                settings.color_mode = "RGB"
+            scene.render.filepath = os.path.join(out, "%s.%s" % (name, ext))
+            bpy.ops.render.render(write_still=True)
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "composited.blend"))
+    print("farm_round_trip: ok")
+
+
+try:
+    main()
+except Exception:
+    fail(traceback.format_exc())
+sys.stdout.flush()
+os._exit(0)
