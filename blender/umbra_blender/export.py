@@ -489,6 +489,20 @@ class Exporter:
             c["focus_distance"] = max(dist, 1e-6)
         return c
 
+    def max_depth(self):
+        """Cycles counts bounces after the first hit (0 = direct light only), Umbra scattering
+        events (1 = direct light only): max_depth = max_bounces + 1. Cycles' per-kind limits
+        (diffuse, glossy, transmission, volume) have no Umbra equivalent; a volume limit below
+        the total is reported, since Cycles' default of 0 makes its smoke single-scattering."""
+        if self.scene.render.engine != "CYCLES":
+            return 8
+        c = self.scene.cycles
+        if any(m.get("medium") for m in self.objects) and c.volume_bounces < c.max_bounces:
+            self.warn("render", "Cycles volume bounces (%d) below max bounces (%d): Umbra's "
+                      "smoke scatters up to %d times, as every other path"
+                      % (c.volume_bounces, c.max_bounces, c.max_bounces + 1))
+        return int(c.max_bounces) + 1
+
     def resolution(self):
         r = self.scene.render
         return (max(1, r.resolution_x * r.resolution_percentage // 100),
@@ -557,7 +571,7 @@ class Exporter:
         frames = self.frames or (self.scene.frame_start, self.scene.frame_end)
         doc = {
             "render": {"resolution": [w, h], "spp": self.samples(),
-                       "max_depth": int(self.scene.cycles.max_bounces) if self.scene.render.engine == "CYCLES" else 8,
+                       "max_depth": self.max_depth(),
                        "frames": [int(frames[0]), int(frames[1])]},
             "camera": self.camera(),
             "materials": self.materials,

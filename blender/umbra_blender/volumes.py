@@ -1,12 +1,18 @@
 """Fluid domains (mantaflow OpenVDB caches) and Volume objects -> Umbra `vdb` media.
 
 A mantaflow cache frame `cache/data/fluid_data_####.vdb` holds density, flame, temperature
-(heat), shadow and velocity grids whose index-to-file transform is a plain scale by the cell
-size, in world-scale units, with voxel (0, 0, 0) at the file's origin. Blender places that
-lattice at the domain's bounding-box corner: cell i spans [i, i + 1) cells from the corner, so
-its centre, where OpenVDB puts the sample, is half a cell in. The medium's transform is
-therefore  domain world matrix . translate(box corner) . scale(1 / object scale) .
-translate(half a cell), written in Umbra's axes (the grid's own axes are Blender's).
+(heat), shadow and velocity grids whose index-to-file transform is a plain scale by one voxel
+size v (the longest side / resolution_max, in world-scale units), with voxel (0, 0, 0) at the
+file's origin. The grid has res_i = max(4, int(side_i / v + 0.5)) cells per axis, which need
+not tile the domain exactly (a 2 x 2 x 3 domain at 32: 21 x 21 x 32 cells of 0.09375, 1.97 m
+across). Blender and Cycles stretch the cells to fill the domain's bounding box: cell i of axis
+a spans [i, i + 1) c_a from the box's corner, c_a = side_a / res_a, and its centre (where
+OpenVDB puts the sample) is half a cell in. The medium's transform is therefore
+    domain world matrix . translate(box corner) . scale(1 / object scale)
+    . translate(c / 2) . scale(c / v)
+written in Umbra's axes (the grid's own axes are Blender's). Checked against Cycles on a baked
+plume (tests/blender/test_blender_round_trip.cpp): without the stretch the plume sat half a cell
+off on the short axes.
 
 The Principled Volume node maps one to one: Density (times the density attribute) is
 `density_scale`, Color the albedo (its Color Attribute the `color_grid`, premultiplied for
@@ -154,10 +160,13 @@ def export(ex, obj, matrix):
         hi = mathutils.Vector((max(v.x for v in local), max(v.y for v in local), max(v.z for v in local)))
         scale = obj.matrix_world.to_scale()
         extent = mathutils.Vector(((hi - lo).x * scale.x, (hi - lo).y * scale.y, (hi - lo).z * scale.z))
-        cell = max(extent) / max(1, ds.resolution_max)
+        voxel = max(extent) / max(1, ds.resolution_max)
+        res = [max(4, int(e / voxel + 0.5)) for e in extent]
+        cell = [e / r for e, r in zip(extent, res)]
         m = (matrix @ mathutils.Matrix.Translation(lo)
              @ mathutils.Matrix.Diagonal((1 / scale.x, 1 / scale.y, 1 / scale.z, 1))
-             @ mathutils.Matrix.Translation((cell / 2, cell / 2, cell / 2)))
+             @ mathutils.Matrix.Translation((cell[0] / 2, cell[1] / 2, cell[2] / 2))
+             @ mathutils.Matrix.Diagonal((cell[0] / voxel, cell[1] / voxel, cell[2] / voxel, 1)))
         medium = medium_from_node(node, ex, obj.name, fluid)
         medium["file"] = rel
     else:

@@ -3,7 +3,9 @@ a gas domain (32 cells across) with a hot inflow sphere, baked headless to an Op
 frames 1-8, over a grey floor, lit by a low sun under a blue sky, seen by a camera that shows the
 plume against the sky and its shadow on the floor. The domain is in the collection
 "Umbra Casters" (set by script, as a pipeline would). Saves OUT_DIR/smoke.blend, cache in
-OUT_DIR/cache.
+OUT_DIR/cache, and renders frame 8 with Cycles (CPU, 256 samples, every bounce limit 4, no
+denoising, Standard view) to OUT_DIR/cycles.0008.exr: the reference for the smoke's placement
+and units.
 
   blender -b --python tests/blender/smoke_scene.py -- OUT_DIR
 """
@@ -20,6 +22,8 @@ scene = bpy.context.scene
 scene.render.engine = "CYCLES"
 scene.cycles.samples = 16
 scene.cycles.max_bounces = 4
+c = scene.cycles
+c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = c.volume_bounces = 4
 scene.render.resolution_x, scene.render.resolution_y = 96, 72
 scene.render.resolution_percentage = 100
 scene.frame_start, scene.frame_end = 1, 8
@@ -120,4 +124,18 @@ print("smoke_scene: baked", len(baked), "frames")
 if len(baked) < 8:
     sys.exit("smoke_scene: the bake wrote %d frames, not 8" % len(baked))
 bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "smoke.blend"))
+
+c.device = "CPU"
+c.samples = 256
+c.use_adaptive_sampling = False
+c.use_denoising = False
+c.sample_clamp_direct = c.sample_clamp_indirect = 0
+c.seed = 1
+scene.view_settings.view_transform = "Standard"
+scene.view_settings.look = "None"
+scene.render.image_settings.file_format = "OPEN_EXR"
+scene.render.image_settings.color_depth = "32"
+scene.frame_set(8)
+scene.render.filepath = os.path.join(out, "cycles.0008.exr")
+bpy.ops.render.render(write_still=True)
 print("smoke_scene: wrote", out)

@@ -88,6 +88,7 @@ TEST(BlenderRoundTrip, AnExportedSceneRendersAsBrightAsCycles) {
     const char* names[5] = {"frame", "top left", "top right", "bottom left", "bottom right"};
     for (size_t i = 0; i < 5; ++i) {
         ASSERT_GT(c[i], 0.01) << names[i] << ": the Cycles render is dark";
+        std::printf("Umbra / Cycles, %s: %.4f\n", names[i], u[i] / c[i]);
         EXPECT_NEAR(u[i] / c[i], 1.0, i == 0 ? 0.03 : 0.05)
             << names[i] << ": Umbra " << u[i] << ", Cycles " << c[i];
     }
@@ -270,6 +271,27 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
     ASSERT_GT(plume_count, 0.02 * double(n)) << "the plume is seen against the sky";
     EXPECT_NEAR(plume_removed / plume_main, 1.0, 0.03)
         << "removing the smoke's shadow leaves the smoke as it looks (default catchers)";
+
+    // The smoke is where Cycles puts it, as dense (the domain's placement, the grid's stretch
+    // over the domain box, Principled Volume units): frame 8 against Cycles at 256 samples.
+    // Measured: frame +0.7%, plume -2.8%, shadow +3.0% (Umbra at 16 spp; Cycles ray-marches its
+    // volumes). Before the grid was stretched over the domain box it sat half a cell off.
+    const Rgb cycles = rgb_of(dir + "/shot/cycles.0008.exr");
+    ASSERT_EQ(cycles.w, main.w);
+    double sums[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+    for (size_t i = 0; i < n; ++i) {
+        sums[0][0] += main.lum(i), sums[0][1] += cycles.lum(i);
+        if (plume[i]) sums[1][0] += main.lum(i), sums[1][1] += cycles.lum(i);
+        if (shadow[i]) sums[2][0] += main.lum(i), sums[2][1] += cycles.lum(i);
+    }
+    const char* region[3] = {"frame", "plume against the sky", "the plume's shadow"};
+    std::printf("plume against the sky: composite / main %.4f\n", plume_removed / plume_main);
+    std::printf("the plume's shadow: composite / main %.4f\n", shadow_removed / shadow_main);
+    for (int r = 0; r < 3; ++r)
+        std::printf("Umbra / Cycles, %s: %.4f\n", region[r], sums[r][0] / sums[r][1]);
+    for (int r = 0; r < 3; ++r)
+        EXPECT_NEAR(sums[r][0] / sums[r][1], 1.0, r == 0 ? 0.03 : 0.05)
+            << region[r] << ": Umbra " << sums[r][0] << ", Cycles " << sums[r][1];
 }
 
 } // namespace
