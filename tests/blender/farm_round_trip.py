@@ -9,7 +9,10 @@
      wired to the Composite node;
   4. on frame 8, render the compositor three ways into OUT_DIR: as rendered (comp_main), the
      caster's shadow removed (comp_removed) and faded by half and tinted blue (comp_tinted), each
-     as a float EXR (checked against the layers' arithmetic) and a PNG (to look at).
+     as a float EXR (checked against the layers' arithmetic) and a PNG (to look at);
+  5. cancel, as Esc does: a big local render once it reports progress (the umbra process must
+     be gone), then a big farm job once it is being watched (printed: "cancelled job ID", for
+     the test to check the coordinator's state).
 
   blender -b SCENE.blend --python tests/blender/farm_round_trip.py -- \
       ADDON_ZIP UMBRA COORDINATOR OUT_DIR CASTER [WxH SPP]
@@ -85,6 +88,37 @@ def main():
             scene.render.filepath = os.path.join(out, "%s.%s" % (name, ext))
             bpy.ops.render.render(write_still=True)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "composited.blend"))
+
+    # Esc: the operator's modal handler calls RenderJob.cancel(); the same steps, driven here.
+    import time
+    from umbra_blender import job as render_job
+    scene.render.resolution_x, scene.render.resolution_y = 640, 480
+    scene.cycles.samples = 1024
+    prefs.job_folder = os.path.join(out, "cancel_local")
+    j = render_job.RenderJob(scene, prefs, farm=False, animation=False)
+    start = time.time()
+    for _ in j.steps():
+        if j.progress > 0:
+            break
+        if time.time() - start > 120:
+            fail("the local render reported no progress in 120 s")
+        time.sleep(0.05)
+    else:
+        fail("the big local render finished before it could be cancelled")
+    j.cancel()
+    if j.run.proc.poll() is None:
+        fail("umbra render still runs after cancel")
+    print("farm_round_trip: local render cancelled at %.0f%% (%s)" % (100 * j.progress, j.status))
+    prefs.job_folder = os.path.join(out, "cancel_farm")
+    j = render_job.RenderJob(scene, prefs, farm=True, animation=True)
+    for _ in j.steps():
+        if j.job_id and j.status.startswith("job"):
+            break
+        time.sleep(0.05)
+    else:
+        fail("the big farm job finished before it could be cancelled")
+    j.cancel()
+    print("farm_round_trip: cancelled job %s" % j.job_id)
     print("farm_round_trip: ok")
 
 

@@ -204,6 +204,21 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
               0)
         << out;
     ASSERT_NE(out.find("farm_round_trip: ok"), std::string::npos) << out;
+    for (size_t p = out.find("farm_round_trip:"); p != std::string::npos;
+         p = out.find("farm_round_trip:", p + 1))
+        std::printf("%s\n", out.substr(p, out.find('\n', p) - p).c_str());
+    // Esc on a farm render cancels the job on the coordinator, not only the watch.
+    const std::string marker = "farm_round_trip: cancelled job ";
+    const size_t at = out.find(marker);
+    ASSERT_NE(at, std::string::npos) << out;
+    const std::string job = out.substr(at + marker.size(), out.find('\n', at) - at - marker.size());
+    std::string status;
+    ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " status " + job + " --coordinator " + target +
+                              " 2>&1",
+                          &status),
+              0)
+        << status;
+    EXPECT_NE(status.find("cancelled"), std::string::npos) << status;
 
     // Eight frames came back from the farm; the local render of frame 8 is the same frame.
     const std::string frames = work + "/farm/Scene/render/Scene.";
