@@ -188,8 +188,8 @@ if bpy is not None:
             return {"RUNNING_MODAL"}
 
     class UMBRA_OT_import(bpy.types.Operator, ImportHelper):
-        """Load an Umbra result (a frame, or the first of a NAME.####.exr sequence) into the
-        compositor with the Umbra Shadow Layers node group"""
+        """Load an Umbra result (a frame, or with Sequence the whole NAME.####.exr run the frame
+        belongs to) into the compositor with the Umbra Shadow Layers node group"""
         bl_idname = "umbra.import_result"
         bl_label = "Import Umbra result"
         filename_ext = ".exr"
@@ -205,14 +205,17 @@ if bpy is not None:
                 info = runner.result_info(umbra, self.filepath)
                 m = re.search(r"(\d+)\.exr$", self.filepath)
                 frames = (int(m.group(1)),) * 2 if m else (1, 1)
+                first_file = self.filepath
                 if self.sequence and m:
-                    first = frames[0]
-                    last = first
-                    while os.path.exists(self.filepath[:m.start(1)] + "%0*d.exr" % (
-                            len(m.group(1)), last + 1)):
+                    def numbered(f):
+                        return self.filepath[:m.start(1)] + "%0*d.exr" % (len(m.group(1)), f)
+                    first = last = frames[0]
+                    while first > 0 and os.path.exists(numbered(first - 1)):
+                        first -= 1
+                    while os.path.exists(numbered(last + 1)):
                         last += 1
-                    frames = (first, last)
-                compositor.import_result(self.filepath, frames, info, context.scene)
+                    frames, first_file = (first, last), numbered(first)
+                compositor.import_result(first_file, frames, info, context.scene)
             except Exception as e:
                 self.report({"ERROR"}, "Umbra import failed: %s" % e)
                 return {"CANCELLED"}

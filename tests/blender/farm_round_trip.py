@@ -89,6 +89,15 @@ def main():
             bpy.ops.render.render(write_still=True)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "composited.blend"))
 
+    # File > Import > Umbra result, picking a frame in the middle of the fetched run.
+    picked = os.path.join(out, "farm", "Scene", "render", "Scene.0003.exr")
+    if bpy.ops.umbra.import_result(filepath=picked, sequence=True) != {"FINISHED"}:
+        fail("importing %s did not finish" % picked)
+    src = tree.nodes["Umbra Image"]
+    got = (src.image.source, src.frame_start, src.frame_duration, src.frame_offset)
+    if got != ("SEQUENCE", 1, 8, 0):
+        fail("the import of frame 3 is not the sequence of frames 1-8: %s" % (got,))
+
     # Esc: the operator's modal handler calls RenderJob.cancel(); the same steps, driven here.
     import time
     from umbra_blender import job as render_job
