@@ -42,6 +42,9 @@ list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/Open
 find_package(embree 3 REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(OpenEXR 3 REQUIRED)
+# OpenEXR's Core (C) library writes frames chunk by chunk (core/io/exr_writer.cpp). OpenVDB's
+# FindOpenEXR module, which the line above picks up, defines no target for it.
+find_library(OPENEXR_CORE_LIBRARY NAMES OpenEXRCore-3_1 OpenEXRCore REQUIRED)
 find_package(TBB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)

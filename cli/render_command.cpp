@@ -44,20 +44,19 @@ std::string fmt_rate(double v) {
     return buf;
 }
 
-void write_previews(const std::string& out, const Scene& scene, const Image& img,
+void write_previews(const std::string& out, const Scene& scene, const ResolvedFrame& img,
                     std::string* written) {
     std::string png = std::filesystem::path(out).replace_extension(".png").string();
-    write_png_preview(png, img);
+    write_png_preview(png, img.base);
     *written = png;
     // One preview per shadow layer while there are few of them (a 1023-layer render should not
     // litter the folder); the EXR holds them all.
     const auto parts = layer_part_names(scene);
     if (parts.size() <= 7)
         for (size_t i = 0; i < parts.size(); ++i) {
-            const int ch = LayerLayout::channel(int(i) + 1);
             const std::string lp =
                 std::filesystem::path(out).replace_extension("").string() + "." + parts[i] + ".png";
-            write_png_preview(lp, img, ch, ch + 1, ch + 2);
+            write_png_preview(lp, img.layer_image(int(i) + 1));
             *written += ", " + lp;
         }
 }
@@ -131,7 +130,7 @@ int run_render(const RenderArgs& a) {
                          int(s.shadow_layers.disabled_layers.size()));
     };
     hooks.on_progress = [&](size_t d, size_t t) { progress.update(d, t); };
-    hooks.on_frame_done = [&](const Scene& s, const std::string& path, const Image& img,
+    hooks.on_frame_done = [&](const Scene& s, const std::string& path, const ResolvedFrame& img,
                               const RenderStats& st, double secs) {
         progress.finish();
         total.add(st);

@@ -36,6 +36,7 @@ add_library(umbra_core STATIC
   scene/surface_coverage.cpp
   film/filter.cpp
   film/frame_buffer.cpp
+  film/resolved_frame.cpp
   film/tile_codec.cpp
   film/layer_layout.cpp
   integrator/path_tracer.cpp
@@ -48,6 +49,7 @@ add_library(umbra_core STATIC
   util/log.cpp
   util/bounded_text.cpp
   io/exr_io.cpp
+  io/exr_writer.cpp
   io/png_io.cpp
   io/frame_output.cpp
   io/mapped_file.cpp
@@ -62,5 +64,5 @@ target_compile_features(make_energy_tables PRIVATE cxx_std_20)
 target_compile_features(umbra_core PUBLIC cxx_std_20)
 target_link_libraries(umbra_core
   PUBLIC nlohmann_json::nlohmann_json TBB::tbb
-  PRIVATE embree OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG tinyobjloader::tinyobjloader
+  PRIVATE embree OpenVDB::openvdb OpenEXR::OpenEXR ${OPENEXR_CORE_LIBRARY} PNG::PNG tinyobjloader::tinyobjloader
           PkgConfig::OIIO)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "core/film/resolved_frame.h"
+
 namespace umbra {
 
 std::vector<TileTask> make_tile_tasks(int frame, int x0, int y0, int x1, int y1, int tile_size,
@@ -108,6 +110,69 @@ Image FrameBuffer::resolve(std::vector<std::string> channel_names) const {
             }
     }
     return img;
+}
+
+ResolvedFrame FrameBuffer::resolve_sparse(const std::vector<std::string>& channel_names) const {
+    if (int(channel_names.size()) != channels_)
+        throw std::invalid_argument("channel names do not match the frame's channels");
+    ResolvedFrame f;
+    f.width = width_, f.height = height_, f.num_layers = num_layers_;
+    const int layer_end = 4 + 3 * num_layers_;
+    f.base.width = width_, f.base.height = height_;
+    for (int c = 0; c < channels_; ++c)
+        if (c < 4 || c >= layer_end) f.base.channel_names.push_back(channel_names[size_t(c)]);
+    f.base.data.assign(size_t(width_) * height_ * base_channels_, 0.0f);
+    for (size_t p = 0; p < counts_.size(); ++p) {
+        const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
+        float* out = &f.base.data[p * base_channels_];
+        const double* b = &sums_[p * base_channels_];
+        for (int c = 0; c < base_channels_; ++c) out[c] = float(b[c] * inv);
+    }
+    // Each layer's contributions in the order resolve() adds them (chunks by sample range, a
+    // chunk's pixels in order), then stably sorted by pixel and summed from 0 per pixel: the
+    // same float additions in the same order, so the same bits.
+    struct Entry {
+        uint32_t pixel;
+        float rgb[3];
+    };
+    std::vector<std::vector<Entry>> per_layer(static_cast<size_t>(num_layers_));
+    std::vector<const SparseChunk*> order;
+    for (const SparseChunk& ch : chunks_) order.push_back(&ch);
+    std::stable_sort(order.begin(), order.end(), [](const SparseChunk* a, const SparseChunk* b) {
+        return a->task.sample_begin < b->task.sample_begin;
+    });
+    for (const SparseChunk* chp : order) {
+        const SparseChunk& ch = *chp;
+        const TileTask& t = ch.task;
+        for (int y = t.y0; y < t.y1; ++y)
+            for (int x = t.x0; x < t.x1; ++x) {
+                const size_t lp = size_t(y - t.y0) * t.width() + (x - t.x0);
+                const uint32_t p = uint32_t(size_t(y) * width_ + x);
+                const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
+                for (uint32_t e = ch.layer_begin[lp]; e < ch.layer_begin[lp + 1]; ++e) {
+                    const LayerSum& l = ch.layers[e];
+                    per_layer[l.layer - 1].push_back(
+                        {p, {float(l.rgb[0] * inv), float(l.rgb[1] * inv), float(l.rgb[2] * inv)}});
+                }
+            }
+    }
+    for (std::vector<Entry>& entries : per_layer) {
+        if (!std::is_sorted(entries.begin(), entries.end(),
+                            [](const Entry& a, const Entry& b) { return a.pixel < b.pixel; }))
+            std::stable_sort(entries.begin(), entries.end(),
+                             [](const Entry& a, const Entry& b) { return a.pixel < b.pixel; });
+        for (size_t e = 0; e < entries.size();) {
+            float sum[3] = {0.0f, 0.0f, 0.0f};
+            const uint32_t p = entries[e].pixel;
+            for (; e < entries.size() && entries[e].pixel == p; ++e)
+                for (int c = 0; c < 3; ++c) sum[c] += entries[e].rgb[c];
+            f.pixel.push_back(p);
+            f.rgb.insert(f.rgb.end(), sum, sum + 3);
+        }
+        f.layer_begin.push_back(f.pixel.size());
+        std::vector<Entry>().swap(entries); // freed as it goes: peak = the frame's entries once
+    }
+    return f;
 }
 
 } // namespace umbra

@@ -7,6 +7,8 @@
 
 namespace umbra {
 
+struct ResolvedFrame;
+
 // A finished image: interleaved float channels, full resolution (pixels outside the crop are 0).
 struct Image {
     int width = 0, height = 0;
@@ -24,8 +26,12 @@ public:
     // kept sparse, as the tiles delivered them, and made dense only by resolve().
     FrameBuffer(int width, int height, int channels, int num_layers = 0);
     void merge(const TileResult& tile);
-    // Divides each pixel's sums by its sample count.
+    // Divides each pixel's sums by its sample count, every channel dense (tests, small frames:
+    // W x H x channels floats).
     Image resolve(std::vector<std::string> channel_names) const;
+    // The same means with the layers left sparse (what frames are written from): bit for bit
+    // the values resolve() gives. `channel_names` are the frame's, as for resolve().
+    ResolvedFrame resolve_sparse(const std::vector<std::string>& channel_names) const;
     const RenderStats& stats() const { return stats_; }
     // The first pixel (in row-major order) that dropped a NaN/inf sample, or {-1, -1}.
     std::pair<int, int> first_dropped_pixel() const { return first_dropped_; }

@@ -3,149 +3,38 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
-#include <ImfIO.h>
 #include <ImfInputPart.h>
 #include <ImfMultiPartInputFile.h>
-#include <ImfMultiPartOutputFile.h>
-#include <ImfOutputPart.h>
-#include <ImfPartType.h>
 #include <ImfStringAttribute.h>
-#include <atomic>
-#include <cerrno>
-#include <cstring>
-#include <fcntl.h>
 #include <filesystem>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace umbra {
-namespace fs = std::filesystem;
-
-namespace {
-
-// The EXR's bytes go through a file descriptor whose every write is checked, then fsynced:
-// a full disk or an I/O error throws while writing, so a truncated temporary file is never
-// renamed into place (a buffered stream can lose such errors in its destructor).
-class CheckedFileStream final : public Imf::OStream {
-public:
-    explicit CheckedFileStream(const std::string& path) : Imf::OStream(path.c_str()), path_(path) {
-        fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-        if (fd_ < 0) fail("cannot create");
-    }
-    ~CheckedFileStream() override {
-        if (fd_ >= 0) ::close(fd_);
-    }
-    void write(const char c[], int n) override {
-        buffer_.insert(buffer_.end(), c, c + n);
-        if (buffer_.size() >= (1u << 20)) flush();
-    }
-    uint64_t tellp() override { return pos_ + buffer_.size(); }
-    void seekp(uint64_t pos) override {
-        flush();
-        if (::lseek(fd_, off_t(pos), SEEK_SET) < 0) fail("cannot seek");
-        pos_ = pos;
-    }
-    // Everything on disk; throws on any error.
-    void finish() {
-        // An error inside OpenEXR's destructor (it writes the offset tables) is swallowed there;
-        // it is remembered here.
-        if (!error_.empty()) throw std::runtime_error(error_);
-        flush();
-        if (::fsync(fd_) != 0) fail("cannot sync");
-        const int fd = fd_;
-        fd_ = -1;
-        if (::close(fd) != 0) fail("cannot close");
-    }
-
-private:
-    void flush() {
-        size_t done = 0;
-        while (done < buffer_.size()) {
-            const ssize_t w = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
-            if (w < 0 && errno == EINTR) continue;
-            if (w <= 0) fail("cannot write");
-            done += size_t(w);
-        }
-        pos_ += buffer_.size();
-        buffer_.clear();
-    }
-    [[noreturn]] void fail(const char* what) {
-        error_ = path_ + ": " + what + ": " + std::strerror(errno);
-        throw std::runtime_error(error_);
-    }
-
-    std::string path_, error_;
-    int fd_ = -1;
-    uint64_t pos_ = 0;
-    std::vector<char> buffer_;
-};
-
-} // namespace
-
-static void fsync_path(const std::string& p, bool directory) {
-    const int fd = ::open(p.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-    if (fd < 0) return;
-    const int rc = ::fsync(fd);
-    ::close(fd);
-    if (rc != 0 && !directory) throw std::runtime_error(p + ": fsync failed");
-}
 
 void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
                ExrCompression compression) {
     if (parts.empty()) throw std::runtime_error(path + ": no image parts to write");
     const int w = parts[0].image->width, h = parts[0].image->height;
-    std::vector<Imf::Header> headers;
+    std::vector<ExrPartSource> sources;
     for (const ExrPart& part : parts) {
         if (part.image->width != w || part.image->height != h)
             throw std::runtime_error(path + ": part '" + part.name + "' has a different size");
-        Imf::Header hd(w, h);
-        hd.setName(part.name);
-        hd.setType(Imf::SCANLINEIMAGE);
-        hd.compression() = compression == ExrCompression::Zip   ? Imf::ZIP_COMPRESSION
-                           : compression == ExrCompression::Piz ? Imf::PIZ_COMPRESSION
-                                                                : Imf::NO_COMPRESSION;
-        for (const ExrChannel& c : part.channels)
-            hd.channels().insert(c.name, Imf::Channel(Imf::FLOAT));
-        for (const auto& [k, v] : part.attributes) hd.insert(k, Imf::StringAttribute(v));
-        headers.push_back(hd);
+        ExrPartSource src;
+        src.name = part.name;
+        src.attributes = part.attributes;
+        for (const ExrChannel& c : part.channels) src.channels.push_back(c.name);
+        const Image* img = part.image;
+        const std::vector<ExrChannel>* channels = &part.channels;
+        src.fill = [img, channels, w](int y0, int y1, float* out) -> std::optional<float> {
+            const int nc = int(channels->size()), ic = img->channels();
+            for (size_t p = size_t(y0) * w; p < size_t(y1) * w; ++p)
+                for (int c = 0; c < nc; ++c)
+                    *out++ = img->data[p * ic + size_t((*channels)[size_t(c)].source)];
+            return std::nullopt;
+        };
+        sources.push_back(std::move(src));
     }
-    const fs::path dest(path);
-    const fs::path dir = dest.has_parent_path() ? dest.parent_path() : fs::path(".");
-    // A hidden name in the same folder, so the final rename stays on one filesystem. (Built by
-    // append: GCC 12 warns, falsely, on "." + string under -Wrestrict.)
-    std::string tmp_name = ".";
-    tmp_name += dest.filename().string();
-    tmp_name += ".tmp-";
-    tmp_name += std::to_string(::getpid());
-    // Unique per call too: two threads writing the same frame must not share a temp file.
-    static std::atomic<unsigned> serial{0};
-    tmp_name += '-';
-    tmp_name += std::to_string(serial++);
-    const std::string tmp = (dir / tmp_name).string();
-    try {
-        CheckedFileStream stream(tmp);
-        {
-            Imf::MultiPartOutputFile file(stream, headers.data(), int(headers.size()));
-            for (size_t i = 0; i < parts.size(); ++i) {
-                const Image& img = *parts[i].image;
-                const size_t xs = sizeof(float) * img.channels(), ys = xs * img.width;
-                Imf::FrameBuffer fb;
-                for (const ExrChannel& c : parts[i].channels)
-                    fb.insert(c.name,
-                              Imf::Slice(Imf::FLOAT, (char*)(img.data.data() + c.source), xs, ys));
-                Imf::OutputPart out(file, int(i));
-                out.setFrameBuffer(fb);
-                out.writePixels(h);
-            }
-        }
-        stream.finish();
-        fs::rename(tmp, dest);
-        fsync_path(dir.string(), true);
-    } catch (const std::exception& e) {
-        std::error_code ec;
-        fs::remove(tmp, ec);
-        throw std::runtime_error(path + ": cannot write EXR: " + e.what());
-    }
+    write_exr_parts(path, w, h, sources, compression);
 }
 
 std::vector<ExrPartData> read_exr(const std::string& path) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/film/frame_buffer.h"
+#include "core/io/exr_writer.h"
 
 namespace umbra {
 
@@ -20,10 +21,8 @@ struct ExrPart {
     std::map<std::string, std::string> attributes; // string attributes of this part's header
 };
 
-enum class ExrCompression { Zip, Piz, None };
-
-// Writes all parts (FLOAT pixels, identical data and display windows) to a temporary file in the
-// destination folder, fsyncs it and renames it into place: readers never see a partial file.
+// Writes all parts of dense images (FLOAT pixels, identical data and display windows) through
+// write_exr_parts(): a temporary file in the destination folder, fsynced, renamed into place.
 // Throws std::runtime_error naming the path on failure, leaving no file behind.
 void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
                ExrCompression compression = ExrCompression::Zip);

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <memory>
+#include <optional>
+#include <stdexcept>
 #include <set>
 
-#include "core/io/exr_io.h"
+#include "core/io/exr_writer.h"
 
 namespace umbra {
 
@@ -80,26 +83,49 @@ double mean_rgb(const Image& img, int ch) {
     return n ? s / double(3 * n) : 0.0;
 }
 
-ExrPart rgb_part(const std::string& name, const Image* img, int ch,
-                 const std::map<std::string, std::string>& attrs) {
-    return {name, img, {{name + ".R", ch}, {name + ".G", ch + 1}, {name + ".B", ch + 2}}, attrs};
+// A part made of channels of the dense base image (main, AOVs).
+ExrPartSource base_part(const std::string& name, const Image& base,
+                        std::vector<std::pair<std::string, int>> channels,
+                        const std::map<std::string, std::string>& attrs) {
+    ExrPartSource p;
+    p.name = name;
+    p.attributes = attrs;
+    std::vector<int> source;
+    for (const auto& [n, c] : channels) p.channels.push_back(n), source.push_back(c);
+    const Image* img = &base;
+    p.fill = [img, source](int y0, int y1, float* out) -> std::optional<float> {
+        const size_t nc = size_t(img->channels());
+        for (size_t px = size_t(y0) * img->width; px < size_t(y1) * img->width; ++px)
+            for (int c : source) *out++ = img->data[px * nc + size_t(c)];
+        return std::nullopt;
+    };
+    return p;
+}
+
+std::vector<std::string> rgb_names(const std::string& part) {
+    return {part + ".R", part + ".G", part + ".B"};
 }
 
 } // namespace
 
-std::vector<int> surviving_layers(const Scene& scene, const Image& image) {
+std::vector<int> surviving_layers(const Scene& scene, const ResolvedFrame& frame) {
     const LayerLayout& layout = scene.layer_layout;
     const float threshold = scene.shadow_layers.prune_threshold;
-    const double main_energy = mean_rgb(image, 0);
+    const double main_energy = mean_rgb(frame.base, 0);
     std::vector<int> keep;
     for (int i = 1; i <= layout.num_layers(); ++i)
-        if (threshold <= 0 || mean_rgb(image, LayerLayout::channel(i)) >= threshold * main_energy)
-            keep.push_back(i);
+        if (threshold <= 0 || frame.layer_mean(i) >= threshold * main_energy) keep.push_back(i);
     return keep;
 }
 
 void write_frame_exr(const std::string& path, const Scene& scene, const Image& image,
                      const FrameMetadata& meta) {
+    write_frame_exr(path, scene, ResolvedFrame::from_dense(image, scene.layer_layout.num_layers()),
+                    meta);
+}
+
+ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
+                              const ResolvedFrame& frame, const FrameMetadata& meta) {
     std::map<std::string, std::string> common = meta.extra;
     char buf[64];
     common["umbra/spp"] = std::to_string(scene.settings.spp);
@@ -121,11 +147,14 @@ void write_frame_exr(const std::string& path, const Scene& scene, const Image& i
     common["umbra/max_order"] = std::to_string(scene.shadow_layers.max_order);
 
     const LayerLayout& layout = scene.layer_layout;
-    const std::vector<int> keep = surviving_layers(scene, image);
+    if (frame.num_layers != layout.num_layers())
+        throw std::runtime_error(path + ": the frame's layers do not match the scene's");
+    const std::vector<int> keep = surviving_layers(scene, frame);
     // Pruned layers: those a bootstrap pass disabled and those found negligible now.
     std::string pruned;
     auto note_pruned = [&](uint32_t mask) {
-        pruned += (pruned.empty() ? "" : ";") + layer_caster_list(scene, mask);
+        if (!pruned.empty()) pruned += ';'; // appended apart: GCC 12 -Wrestrict false positive
+        pruned += layer_caster_list(scene, mask);
     };
     for (uint32_t m : scene.shadow_layers.disabled_layers) note_pruned(m);
     for (int i = 1, k = 0; i <= layout.num_layers(); ++i) {
@@ -143,63 +172,77 @@ void write_frame_exr(const std::string& path, const Scene& scene, const Image& i
         catchers += (catchers.empty() ? "" : ",") + scene.objects[c].name;
     common["umbra/catchers"] = catchers;
 
-    std::vector<ExrPart> parts;
-    ExrPart main{"rgba", &image, {{"R", 0}, {"G", 1}, {"B", 2}, {"A", 3}}, common};
-    main.attributes["umbra/casters"] = "";
-    parts.push_back(main);
+    const Image& base = frame.base;
+    std::vector<ExrPartSource> parts;
+    parts.push_back(base_part("rgba", base, {{"R", 0}, {"G", 1}, {"B", 2}, {"A", 3}}, common));
+    parts.back().attributes["umbra/casters"] = "";
     const std::vector<std::string> names = layer_part_names(scene);
+    const ResolvedFrame* f = &frame;
     for (int i : keep) {
-        ExrPart p = rgb_part(names[i - 1], &image, LayerLayout::channel(i), common);
+        ExrPartSource p;
+        p.name = names[i - 1];
+        p.channels = rgb_names(p.name);
+        p.attributes = common;
         p.attributes["umbra/casters"] = layer_caster_list(scene, layout.mask(i));
         if (layout.splits() > 1) p.attributes["umbra/split"] = scene.split_names[layout.split(i)];
+        p.fill = [f, i](int y0, int y1, float* out) -> std::optional<float> {
+            if (!f->layer_rows(i, y0, y1, out)) return 0.0f;
+            return std::nullopt;
+        };
         parts.push_back(std::move(p));
     }
-    // Shadow ratio I / (I + S) per layer (paper Fig. 9): 1 where nothing is lost.
-    Image ratio;
-    if (layout.aovs().shadow_ratio && !keep.empty()) {
-        ratio.width = image.width, ratio.height = image.height;
-        for (int i : keep)
-            for (const char* c : {".R", ".G", ".B"})
-                ratio.channel_names.push_back(names[i - 1] + c);
-        ratio.data.resize(size_t(ratio.width) * ratio.height * ratio.channels());
-        for (size_t px = 0; px < size_t(ratio.width) * ratio.height; ++px)
-            for (size_t k = 0; k < keep.size(); ++k)
-                for (int c = 0; c < 3; ++c) {
-                    const double I = image.data[px * image.channels() + c];
-                    const double S =
-                        image.data[px * image.channels() + LayerLayout::channel(keep[k]) + c];
-                    ratio.data[px * ratio.channels() + 3 * k + c] =
-                        I + S > 0 ? float(I / (I + S)) : 1.0f;
-                }
-        for (size_t k = 0; k < keep.size(); ++k) {
-            const std::string name = "ratio" + names[keep[k] - 1].substr(6); // shadow_x -> ratio_x
-            ExrPart p = rgb_part(name, &ratio, int(3 * k), common);
-            p.attributes["umbra/casters"] = layer_caster_list(scene, layout.mask(keep[k]));
+    // Shadow ratio I / (I + S) per layer (paper Fig. 9): 1 where nothing is lost, so 1 over
+    // every chunk where the layer is empty.
+    if (layout.aovs().shadow_ratio)
+        for (int i : keep) {
+            ExrPartSource p;
+            p.name = "ratio" + names[i - 1].substr(6); // shadow_x -> ratio_x
+            p.channels = rgb_names(p.name);
+            p.attributes = common;
+            p.attributes["umbra/casters"] = layer_caster_list(scene, layout.mask(i));
             p.attributes["umbra/aov"] = "shadow_ratio";
+            auto layer = std::make_shared<std::vector<float>>();
+            p.fill = [f, i, layer](int y0, int y1, float* out) -> std::optional<float> {
+                const size_t n = size_t(y1 - y0) * f->width;
+                layer->resize(n * 3);
+                if (!f->layer_rows(i, y0, y1, layer->data())) return 1.0f;
+                const Image& b = f->base;
+                const size_t nb = size_t(b.channels());
+                for (size_t k = 0; k < n; ++k)
+                    for (int c = 0; c < 3; ++c) {
+                        const double I = b.data[(size_t(y0) * f->width + k) * nb + size_t(c)];
+                        const double S = (*layer)[k * 3 + size_t(c)];
+                        out[k * 3 + size_t(c)] = I + S > 0 ? float(I / (I + S)) : 1.0f;
+                    }
+                return std::nullopt;
+            };
             parts.push_back(std::move(p));
         }
-    }
     if (layout.aovs().scattered) {
         const std::vector<std::string> sn = scattered_part_names(scene);
+        auto rgb_of = [&](const std::string& name, int frame_channel) {
+            const int c = frame.base_channel(frame_channel);
+            return base_part(name, base,
+                             {{name + ".R", c}, {name + ".G", c + 1}, {name + ".B", c + 2}}, common);
+        };
         for (size_t c = 0; c < sn.size(); ++c) {
-            ExrPart p = rgb_part(sn[c], &image, layout.scattered_channel(int(c)), common);
-            p.attributes["umbra/casters"] = layer_caster_list(scene, 1u << c);
-            p.attributes["umbra/aov"] = "scattered";
-            parts.push_back(std::move(p));
+            parts.push_back(rgb_of(sn[c], layout.scattered_channel(int(c))));
+            parts.back().attributes["umbra/casters"] = layer_caster_list(scene, 1u << c);
+            parts.back().attributes["umbra/aov"] = "scattered";
         }
-        ExrPart p = rgb_part("scattered", &image, layout.scattered_all_channel(), common);
-        p.attributes["umbra/casters"] = layer_caster_list(scene, (1u << sn.size()) - 1);
-        p.attributes["umbra/aov"] = "scattered_all";
-        parts.push_back(std::move(p));
+        parts.push_back(rgb_of("scattered", layout.scattered_all_channel()));
+        parts.back().attributes["umbra/casters"] = layer_caster_list(scene, (1u << sn.size()) - 1);
+        parts.back().attributes["umbra/aov"] = "scattered_all";
     }
     if (layout.aovs().zero_radiance) {
-        ExrPart p{
-            "zero_radiance", &image, {{"zero_radiance.Y", layout.zero_radiance_channel()}}, common};
-        p.attributes["umbra/casters"] = "";
-        p.attributes["umbra/aov"] = "zero_radiance";
-        parts.push_back(std::move(p));
+        parts.push_back(base_part("zero_radiance", base,
+                                  {{"zero_radiance.Y",
+                                    frame.base_channel(layout.zero_radiance_channel())}},
+                                  common));
+        parts.back().attributes["umbra/casters"] = "";
+        parts.back().attributes["umbra/aov"] = "zero_radiance";
     }
-    write_exr(path, parts);
+    return write_exr_parts(path, frame.width, frame.height, parts);
 }
 
 } // namespace umbra

@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "core/film/frame_buffer.h"
+#include "core/film/resolved_frame.h"
+#include "core/io/exr_writer.h"
 #include "core/scene/scene.h"
 
 namespace umbra {
@@ -18,7 +20,7 @@ std::vector<std::string> layer_part_names(const Scene& scene);
 // Per-caster scattered AOV part names: "scattered_" + the caster's name.
 std::vector<std::string> scattered_part_names(const Scene& scene);
 // Layer indices (1-based) that are written: all, or those above the pruning threshold.
-std::vector<int> surviving_layers(const Scene& scene, const Image& image);
+std::vector<int> surviving_layers(const Scene& scene, const ResolvedFrame& frame);
 // Caster names of a layer, sorted, comma-separated: the `umbra/casters` attribute.
 std::string layer_caster_list(const Scene& scene, uint32_t mask);
 
@@ -28,6 +30,11 @@ struct FrameMetadata {
     std::map<std::string, std::string> extra; // added to every part
 };
 
+// Writes part by part from the sparse form: the frame is never made dense, and a layer's
+// empty chunks cost a copy of one compressed block (core/io/exr_writer.h).
+ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
+                              const ResolvedFrame& frame, const FrameMetadata& meta);
+// The same from a dense frame image (its channels as frame_channel_names(): tests).
 void write_frame_exr(const std::string& path, const Scene& scene, const Image& image,
                      const FrameMetadata& meta);
 

@@ -9,9 +9,10 @@ FrameBuffer make_frame_buffer(const Scene& scene) {
                        scene.layer_layout.num_layers());
 }
 
-Image write_assembled_frame(const std::string& path, const Scene& scene, const FrameBuffer& fb,
-                            double seconds, const std::map<std::string, std::string>& extra) {
-    Image img = fb.resolve(frame_channel_names(scene));
+ResolvedFrame write_assembled_frame(const std::string& path, const Scene& scene,
+                                    const FrameBuffer& fb, double seconds,
+                                    const std::map<std::string, std::string>& extra) {
+    ResolvedFrame img = fb.resolve_sparse(frame_channel_names(scene));
     if (const uint64_t bad = fb.stats().invalid_samples) {
         const auto [x, y] = fb.first_dropped_pixel();
         log_warning(strprintf("frame %d: %llu samples were NaN or infinite and were dropped "

@@ -49,7 +49,7 @@ void run_local_job(const std::string& scene_path, const JobSpec& spec, int threa
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const std::string path = frame_output_path(spec.output, frame);
-        const Image img =
+        const ResolvedFrame img =
             write_assembled_frame(path, *scene, fb, secs, {{"umbra/scene", scene_path}});
         if (hooks.on_frame_done) hooks.on_frame_done(*scene, path, img, fb.stats(), secs);
     }

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/film/frame_buffer.h"
+#include "core/film/resolved_frame.h"
 #include "core/job/job_spec.h"
 
 namespace umbra {
@@ -12,8 +13,8 @@ namespace umbra {
 struct LocalJobHooks {
     std::function<void(const Scene&)> on_frame_start;
     std::function<void(size_t done, size_t total)> on_progress; // tasks of the current frame
-    std::function<void(const Scene&, const std::string& path, const Image&, const RenderStats&,
-                       double seconds)>
+    std::function<void(const Scene&, const std::string& path, const ResolvedFrame&,
+                       const RenderStats&, double seconds)>
         on_frame_done;
 };
 

@@ -14,9 +14,9 @@ int bootstrap_prune_layers(Scene& scene, int threads) {
     scene.settings.seed = saved.seed ^ 0xb0075742a9ull; // independent of the full render's samples
     FrameOptions fo;
     fo.threads = threads;
-    const Image img = render_frame(scene, fo).resolve(frame_channel_names(scene));
+    const ResolvedFrame frame = render_frame(scene, fo).resolve_sparse(frame_channel_names(scene));
     scene.settings = saved;
-    const std::vector<int> keep = surviving_layers(scene, img);
+    const std::vector<int> keep = surviving_layers(scene, frame);
     const LayerLayout& layout = scene.layer_layout;
     int disabled = 0;
     for (int i = 1, k = 0; i <= layout.num_layers(); ++i) {

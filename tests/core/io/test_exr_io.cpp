@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <random>
 
 #include "core/io/exr_io.h"
 #include "tests/test_support.h"
@@ -36,6 +37,31 @@ TEST(ExrIo, MultiPartRoundTripKeepsNamesChannelsAndAttributes) {
     ASSERT_EQ(parts[0].image.channel_names, (std::vector<std::string>{"A", "B", "G", "R"}));
     EXPECT_EQ(parts[0].image.at(4, 2, 3), a.at(4, 2, 0));
     EXPECT_EQ(parts[1].image.at(1, 1, 2), b.at(1, 1, 0)); // shadow_x.R
+}
+
+// Pixels zlib cannot shrink (random floats) make chunks that are stored raw, which readers
+// recognise by their size; a chunk whose zlib stream is exactly the raw size must not be taken
+// for one (OpenEXR 3.1.5 wrote such chunks as they were, and they read back as garbage). Every
+// compression, sizes that end in a partial chunk, every value back exactly.
+TEST(ExrIo, IncompressiblePixelsRoundTripWithEveryCompression) {
+    const std::string dir = make_temp_dir("exr_random");
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    for (ExrCompression comp : {ExrCompression::Zip, ExrCompression::Piz, ExrCompression::None})
+        for (auto [w, h] : {std::pair{128, 64}, {37, 45}, {1, 1}, {300, 17}}) {
+            std::mt19937 rng(3); // 128 x 64: the first ZIP chunk's stream is the raw size
+            Image img;
+            img.width = w, img.height = h, img.channel_names = {"R", "G", "B", "A"};
+            for (int i = 0; i < w * h * 4; ++i) img.data.push_back(u(rng));
+            write_exr(dir + "/r.exr", {{"rgba", &img, {{"R", 0}, {"G", 1}, {"B", 2}, {"A", 3}}, {}}},
+                      comp);
+            const auto parts = read_exr(dir + "/r.exr");
+            ASSERT_EQ(parts.size(), 1u);
+            int bad = 0;
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x)
+                    for (int c = 0; c < 4; ++c) bad += parts[0].image.at(x, y, 3 - c) != img.at(x, y, c);
+            EXPECT_EQ(bad, 0) << w << "x" << h << " compression " << int(comp);
+        }
 }
 
 TEST(ExrIo, UnwritableDestinationFailsCleanly) {
