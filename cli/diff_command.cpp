@@ -25,16 +25,34 @@ std::string percent(double v) {
     return buf;
 }
 
+// Part by part, one pair in memory at a time (A's parts in order, then B's extra ones): frames
+// of a thousand layers are never read whole.
+std::vector<PartDiff> diff_files(const ExrFile& fa, const ExrFile& fb) {
+    std::vector<std::string> names;
+    for (int i = 0; i < fa.parts(); ++i) names.push_back(fa.header(i).name);
+    for (int i = 0; i < fb.parts(); ++i)
+        if (fa.find(fb.header(i).name) < 0) names.push_back(fb.header(i).name);
+    std::vector<PartDiff> out;
+    for (const std::string& n : names) {
+        std::vector<ExrPartData> pa, pb;
+        if (const int i = fa.find(n); i >= 0) pa.push_back(fa.read(i));
+        if (const int i = fb.find(n); i >= 0) pb.push_back(fb.read(i));
+        for (PartDiff& d : diff_exr_parts(pa, pb)) out.push_back(std::move(d));
+    }
+    return out;
+}
+
 int run_diff(const DiffArgs& a) {
-    std::vector<ExrPartData> pa, pb;
+    std::unique_ptr<ExrFile> fa, fb;
+    std::vector<PartDiff> diffs;
     try {
-        pa = read_exr(a.a);
-        pb = read_exr(a.b);
+        fa = std::make_unique<ExrFile>(a.a);
+        fb = std::make_unique<ExrFile>(a.b);
+        diffs = diff_files(*fa, *fb);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra: error: %s\n", e.what());
         return 2;
     }
-    std::vector<PartDiff> diffs = diff_exr_parts(pa, pb);
     if (!a.parts.empty()) {
         std::vector<PartDiff> picked;
         for (const std::string& name : a.parts) {
@@ -71,13 +89,10 @@ int run_diff(const DiffArgs& a) {
                 if (verdicts[i] != "ok") break;
             }
         if (shown) {
-            const ExrPartData *x = nullptr, *y = nullptr;
-            for (const auto& p : pa)
-                if (p.name == shown->name) x = &p;
-            for (const auto& p : pb)
-                if (p.name == shown->name) y = &p;
             try {
-                write_png_preview(a.heatmap, error_heat_map(*x, *y));
+                const ExrPartData x = fa->read(fa->find(shown->name));
+                const ExrPartData y = fb->read(fb->find(shown->name));
+                write_png_preview(a.heatmap, error_heat_map(x, y));
             } catch (const std::exception& e) {
                 std::fprintf(stderr, "umbra: error: %s\n", e.what());
                 return 2;

@@ -282,13 +282,15 @@ int run_retry(const FarmArgs& a) {
 // PNG previews of a fetched frame, named as `umbra render` names them: OUT.png for the main
 // image and OUT.<part>.png for each shadow layer while there are at most 7.
 std::string write_fetched_previews(const fs::path& exr) {
-    const std::vector<ExrPartData> parts = read_exr(exr.string());
-    std::vector<size_t> layers;
-    for (size_t i = 1; i < parts.size(); ++i)
-        if (parts[i].name.rfind("shadow_", 0) == 0 && parts[i].name != "shadow_ratio")
+    // Part by part: a frame of a thousand layers is never read whole.
+    const ExrFile file(exr.string());
+    std::vector<int> layers;
+    for (int i = 1; i < file.parts(); ++i)
+        if (file.header(i).name.rfind("shadow_", 0) == 0 && file.header(i).name != "shadow_ratio")
             layers.push_back(i);
     std::string written;
-    auto preview = [&](const ExrPartData& part, const fs::path& png) {
+    auto preview = [&](int index, const fs::path& png) {
+        const ExrPartData part = file.read(index);
         int ch[3] = {-1, -1, -1};
         const auto& names = part.image.channel_names;
         for (size_t c = 0; c < names.size(); ++c) {
@@ -303,9 +305,9 @@ std::string write_fetched_previews(const fs::path& exr) {
     };
     fs::path stem = exr;
     stem.replace_extension("");
-    if (!parts.empty()) preview(parts[0], stem.string() + ".png");
+    if (file.parts() > 0) preview(0, stem.string() + ".png");
     if (layers.size() <= 7)
-        for (size_t i : layers) preview(parts[i], stem.string() + "." + parts[i].name + ".png");
+        for (int i : layers) preview(i, stem.string() + "." + file.header(i).name + ".png");
     return written;
 }
 

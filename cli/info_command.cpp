@@ -1,6 +1,7 @@
 #include "cli/info_command.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -35,28 +36,52 @@ double part_energy(const ExrPartData& p) {
     return s / double(px * rgb.size());
 }
 
+// A part's header and mean: the writer's `umbra/mean` when the file has it, else computed from
+// its pixels (one part in memory at a time: a 1023-layer 1080p frame never is).
+struct PartInfo {
+    ExrPartHeader header;
+    double mean = 0;
+};
+
+std::vector<PartInfo> read_part_infos(const std::string& path) {
+    const ExrFile file(path);
+    std::vector<PartInfo> out;
+    for (int i = 0; i < file.parts(); ++i) {
+        PartInfo p{file.header(i), 0};
+        const auto it = p.header.attributes.find("umbra/mean");
+        char* end = nullptr;
+        const double m = it == p.header.attributes.end() ? 0 : std::strtod(it->second.c_str(), &end);
+        if (it != p.header.attributes.end() && end && *end == 0 && !it->second.empty())
+            p.mean = m;
+        else
+            p.mean = part_energy(file.read(i));
+        out.push_back(std::move(p));
+    }
+    return out;
+}
+
 int run_info(const InfoArgs& a) {
-    std::vector<ExrPartData> parts;
+    std::vector<PartInfo> parts;
     try {
-        parts = read_exr(a.file);
+        parts = read_part_infos(a.file);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra: error: %s\n", e.what());
         return 2;
     }
-    const double main_energy = parts.empty() ? 0 : part_energy(parts[0]);
+    const double main_energy = parts.empty() ? 0 : parts[0].mean;
     if (a.json) {
         nlohmann::json j;
         j["file"] = a.file;
         j["parts"] = nlohmann::json::array();
-        for (const auto& p : parts) {
+        for (const auto& [p, mean] : parts) {
             nlohmann::json pj;
             pj["name"] = p.name;
-            pj["width"] = p.image.width;
-            pj["height"] = p.image.height;
-            pj["channels"] = p.image.channel_names;
+            pj["width"] = p.width;
+            pj["height"] = p.height;
+            pj["channels"] = p.channel_names;
             const auto it = p.attributes.find("umbra/casters");
             pj["casters"] = it == p.attributes.end() ? "" : it->second;
-            pj["mean"] = part_energy(p);
+            pj["mean"] = mean;
             pj["attributes"] = p.attributes;
             j["parts"].push_back(pj);
         }
@@ -64,17 +89,19 @@ int run_info(const InfoArgs& a) {
         return 0;
     }
     std::printf("%s: %zu part(s)", a.file.c_str(), parts.size());
-    if (!parts.empty()) std::printf(", %dx%d", parts[0].image.width, parts[0].image.height);
+    if (!parts.empty()) std::printf(", %dx%d", parts[0].header.width, parts[0].header.height);
     std::printf("\n");
     if (!parts.empty())
-        for (const auto& [k, v] : parts[0].attributes)
-            if (k != "umbra/casters") std::printf("  %-36s %s\n", k.c_str(), v.c_str());
+        for (const auto& [k, v] : parts[0].header.attributes)
+            if (k != "umbra/casters" && k != "umbra/mean")
+                std::printf("  %-36s %s\n", k.c_str(), v.c_str());
     std::printf("  %-4s %-28s %-28s %12s %10s\n", "part", "name", "casters", "mean", "of main");
     for (size_t i = 0; i < parts.size(); ++i) {
-        const auto it = parts[i].attributes.find("umbra/casters");
-        const std::string casters = it == parts[i].attributes.end() ? "?" : it->second;
-        const double e = part_energy(parts[i]);
-        std::printf("  %-4zu %-28s %-28s %12.6g %9.2f%%\n", i, parts[i].name.c_str(),
+        const auto& attrs = parts[i].header.attributes;
+        const auto it = attrs.find("umbra/casters");
+        const std::string casters = it == attrs.end() ? "?" : it->second;
+        const double e = parts[i].mean;
+        std::printf("  %-4zu %-28s %-28s %12.6g %9.2f%%\n", i, parts[i].header.name.c_str(),
                     casters.empty() ? "(main image)" : casters.c_str(), e,
                     main_energy > 0 ? 100.0 * e / main_energy : 0.0);
     }

@@ -157,7 +157,8 @@ void add_dashboard_routes(httplib::Server& server, Coordinator& c) {
         }
         json parts = json::array();
         try {
-            for (const ExrPartData& p : read_exr(file)) parts.push_back(p.name);
+            const ExrFile exr(file); // headers only
+            for (int i = 0; i < exr.parts(); ++i) parts.push_back(exr.header(i).name);
         } catch (const std::exception& e) {
             r.status = 500;
             return send_json(r, {{"error", e.what()}});
@@ -186,8 +187,9 @@ void add_dashboard_routes(httplib::Server& server, Coordinator& c) {
             if (!fs::exists(png)) {
                 fs::create_directories(png.parent_path());
                 bool found = false;
-                for (const ExrPartData& p : read_exr(file)) {
-                    if (p.name != part) continue;
+                const ExrFile exr(file); // the one part's pixels, not the frame's
+                if (const int index = exr.find(part); index >= 0) {
+                    const ExrPartData p = exr.read(index);
                     const int R = channel_ending(p.image, 'R'), G = channel_ending(p.image, 'G'),
                               B = channel_ending(p.image, 'B');
                     // A single-channel part (an AOV) shows as grey.

@@ -1,6 +1,7 @@
 #include "core/integrator/path_tracer.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "core/integrator/shading_point.h"
@@ -83,20 +84,40 @@ void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const Cast
 
 void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted, int split,
                             const ShadowResult& sr, ContributionList& out) const {
-    // Only the layers M ⊆ C ⊆ M ∪ F are non-zero: 2^|F| of them, never 2^N.
+    // Only the layers M ⊆ C ⊆ M ∪ F are non-zero: 2^|F| of them, never 2^N. And only those
+    // that exist: with max_order k the subsets of F of at most k - |M| casters (697 of the
+    // 65,536 for 16 partial casters and k = 3), and no layer a bootstrap pass disabled.
     const int f = sr.num_partial;
-    for (uint32_t s = 0; s < (1u << f); ++s) {
-        Rgb w(1.0f);
+    const LayerLayout& layout = scene_.layer_layout;
+    const int k = scene_.shadow_layers.max_order;
+    const int room = k > 0 ? k - std::popcount(m) : f;
+    if (room < 0) return;
+    auto emit = [&](uint32_t s) {
         uint32_t mask = m;
-        for (int i = 0; i < f; ++i) {
-            if (s >> i & 1) {
-                w *= Rgb(1.0f) - sr.partial_alpha[i];
-                mask |= 1u << sr.partial_caster[i];
-            } else {
-                w *= sr.partial_alpha[i];
-            }
-        }
+        for (int i = 0; i < f; ++i)
+            if (s >> i & 1) mask |= 1u << sr.partial_caster[i];
+        if (mask != 0 && layout.index(mask) < 0) return; // disabled: nothing would keep it
+        Rgb w(1.0f);
+        for (int i = 0; i < f; ++i)
+            w *= (s >> i & 1) ? Rgb(1.0f) - sr.partial_alpha[i] : sr.partial_alpha[i];
         if (!is_black(w)) out.push_back({mask, value * w, interacted, split});
+    };
+    if (room >= f) {
+        for (uint32_t s = 0; s < (1u << f); ++s) emit(s);
+        return;
+    }
+    // Subsets of F by size, up to `room` (Gosper's next-combination), in increasing order of
+    // size and, within one size, of the subset's bits.
+    for (int size = 0; size <= room; ++size) {
+        if (size == 0) {
+            emit(0);
+            continue;
+        }
+        for (uint32_t s = (1u << size) - 1; s < (1u << f);) {
+            emit(s);
+            const uint32_t low = s & -s, ripple = s + low;
+            s = (((ripple ^ s) >> 2) / low) | ripple;
+        }
     }
 }
 

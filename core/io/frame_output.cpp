@@ -102,6 +102,12 @@ ExrPartSource base_part(const std::string& name, const Image& base,
     return p;
 }
 
+std::string mean_text(double m) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", m);
+    return buf;
+}
+
 std::vector<std::string> rgb_names(const std::string& part) {
     return {part + ".R", part + ".G", part + ".B"};
 }
@@ -176,6 +182,7 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
     std::vector<ExrPartSource> parts;
     parts.push_back(base_part("rgba", base, {{"R", 0}, {"G", 1}, {"B", 2}, {"A", 3}}, common));
     parts.back().attributes["umbra/casters"] = "";
+    parts.back().attributes["umbra/mean"] = mean_text(mean_rgb(base, 0));
     const std::vector<std::string> names = layer_part_names(scene);
     const ResolvedFrame* f = &frame;
     for (int i : keep) {
@@ -185,6 +192,7 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
         p.attributes = common;
         p.attributes["umbra/casters"] = layer_caster_list(scene, layout.mask(i));
         if (layout.splits() > 1) p.attributes["umbra/split"] = scene.split_names[layout.split(i)];
+        p.attributes["umbra/mean"] = mean_text(frame.layer_mean(i));
         p.fill = [f, i](int y0, int y1, float* out) -> std::optional<float> {
             if (!f->layer_rows(i, y0, y1, out)) return 0.0f;
             return std::nullopt;
@@ -201,6 +209,19 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
             p.attributes = common;
             p.attributes["umbra/casters"] = layer_caster_list(scene, layout.mask(i));
             p.attributes["umbra/aov"] = "shadow_ratio";
+            {
+                // 1 wherever the layer is empty; the layer's pixels otherwise.
+                const size_t n = size_t(frame.width) * frame.height;
+                double sum = 3.0 * double(n - frame.layer_entries(i));
+                const size_t nb = size_t(base.channels());
+                for (uint64_t e = frame.layer_begin[i - 1]; e < frame.layer_begin[i]; ++e)
+                    for (int c = 0; c < 3; ++c) {
+                        const double I = base.data[size_t(frame.pixel[e]) * nb + size_t(c)];
+                        const double S = frame.rgb[e * 3 + size_t(c)];
+                        sum += I + S > 0 ? double(float(I / (I + S))) : 1.0;
+                    }
+                p.attributes["umbra/mean"] = mean_text(n ? sum / double(3 * n) : 0.0);
+            }
             auto layer = std::make_shared<std::vector<float>>();
             p.fill = [f, i, layer](int y0, int y1, float* out) -> std::optional<float> {
                 const size_t n = size_t(y1 - y0) * f->width;
@@ -222,8 +243,10 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
         const std::vector<std::string> sn = scattered_part_names(scene);
         auto rgb_of = [&](const std::string& name, int frame_channel) {
             const int c = frame.base_channel(frame_channel);
-            return base_part(name, base,
-                             {{name + ".R", c}, {name + ".G", c + 1}, {name + ".B", c + 2}}, common);
+            ExrPartSource p = base_part(
+                name, base, {{name + ".R", c}, {name + ".G", c + 1}, {name + ".B", c + 2}}, common);
+            p.attributes["umbra/mean"] = mean_text(mean_rgb(base, c));
+            return p;
         };
         for (size_t c = 0; c < sn.size(); ++c) {
             parts.push_back(rgb_of(sn[c], layout.scattered_channel(int(c))));
@@ -241,6 +264,12 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
                                   common));
         parts.back().attributes["umbra/casters"] = "";
         parts.back().attributes["umbra/aov"] = "zero_radiance";
+        const int zc = frame.base_channel(layout.zero_radiance_channel());
+        double z = 0;
+        for (size_t px = 0; px < size_t(base.width) * base.height; ++px)
+            z += base.data[px * size_t(base.channels()) + size_t(zc)];
+        parts.back().attributes["umbra/mean"] =
+            mean_text(z / double(size_t(base.width) * size_t(base.height)));
     }
     return write_exr_parts(path, frame.width, frame.height, parts);
 }
