@@ -140,6 +140,13 @@ int run_render(const RenderArgs& a) {
         if (!a.quiet)
             std::fprintf(stderr, "umbra: wrote %s%s%s\n", path.c_str(), png.empty() ? "" : " and ",
                          png.c_str());
+        // What the layers cost: their non-zero pixels, against W x H x layers held densely.
+        if (!a.quiet && img.num_layers > 0) {
+            const double dense = double(img.width) * img.height * img.num_layers;
+            std::fprintf(stderr, "umbra: %d layers, %s non-zero layer pixels (%.2f%% of dense)\n",
+                         img.num_layers, fmt_rate(double(img.pixel.size())).c_str(),
+                         100.0 * double(img.pixel.size()) / dense);
+        }
     };
     try {
         run_local_job(a.scene, spec, int(threads), hooks, std::move(scene));

@@ -107,6 +107,21 @@ TEST(SparseFrame, ResolvesBitForBitAsTheDensePathAndWritesItsValues) {
                         << ratio.name;
                 }
     }
+    // Each part's umbra/mean (what `umbra info` lists without reading pixels) is its pixels' mean.
+    for (const ExrPartData& p : parts) {
+        double sum = 0;
+        int used = 0;
+        for (int c = 0; c < p.image.channels(); ++c) {
+            const std::string& n = p.image.channel_names[size_t(c)];
+            if (p.image.channels() > 1 && n.back() == 'A') continue;
+            ++used;
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) sum += p.image.at(x, y, c);
+        }
+        const double want = sum / double(used * w * h);
+        EXPECT_NEAR(std::stod(p.attributes.at("umbra/mean")), want, 1e-9 + 1e-6 * std::abs(want))
+            << p.name;
+    }
     const ExrPartData& scattered = part("scattered");
     const int sc = scene->layer_layout.scattered_all_channel();
     for (int y = 0; y < h; ++y)
