@@ -96,8 +96,8 @@ JobRoot job_root(const std::string& scene, const std::vector<SceneAsset>& files)
     for (const SceneAsset& f : files) {
         const fs::path p = fs::absolute(f.path).lexically_normal();
         fs::path common;
-        for (auto ri = root.begin(), pi = p.begin(); ri != root.end() && pi != p.end() && *ri == *pi;
-             ++ri, ++pi)
+        for (auto ri = root.begin(), pi = p.begin();
+             ri != root.end() && pi != p.end() && *ri == *pi; ++ri, ++pi)
             common /= *ri;
         root = common;
     }

@@ -50,7 +50,8 @@ std::vector<PartInfo> read_part_infos(const std::string& path) {
         PartInfo p{file.header(i), 0};
         const auto it = p.header.attributes.find("umbra/mean");
         char* end = nullptr;
-        const double m = it == p.header.attributes.end() ? 0 : std::strtod(it->second.c_str(), &end);
+        const double m =
+            it == p.header.attributes.end() ? 0 : std::strtod(it->second.c_str(), &end);
         if (it != p.header.attributes.end() && end && *end == 0 && !it->second.empty())
             p.mean = m;
         else

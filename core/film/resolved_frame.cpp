@@ -76,7 +76,8 @@ ResolvedFrame ResolvedFrame::from_dense(const Image& image, int num_layers) {
     const int after_layers = 4 + 3 * num_layers;
     f.base.width = image.width, f.base.height = image.height;
     for (int c = 0; c < channels; ++c)
-        if (c < 4 || c >= after_layers) f.base.channel_names.push_back(image.channel_names[size_t(c)]);
+        if (c < 4 || c >= after_layers)
+            f.base.channel_names.push_back(image.channel_names[size_t(c)]);
     const int nb = f.base.channels();
     const size_t n = size_t(image.width) * image.height;
     f.base.data.resize(n * nb);

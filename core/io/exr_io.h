@@ -42,7 +42,7 @@ std::vector<ExrPartData> read_exr(const std::string& path);
 struct ExrPartHeader {
     std::string name;
     int width = 0, height = 0;
-    std::vector<std::string> channel_names; // file order (alphabetical)
+    std::vector<std::string> channel_names;        // file order (alphabetical)
     std::map<std::string, std::string> attributes; // string attributes only
 };
 

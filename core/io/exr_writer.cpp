@@ -69,9 +69,8 @@ exr_result_t write_and_keep(exr_encode_pipeline_t* enc) {
     const void* bytes = enc->compressed_buffer;
     uint64_t size = enc->compressed_bytes;
     if (size >= enc->packed_bytes) bytes = enc->packed_buffer, size = enc->packed_bytes;
-    const exr_result_t rv = exr_write_scanline_chunk(const_cast<exr_context_t>(enc->context),
-                                                     enc->part_index, enc->chunk.start_y, bytes,
-                                                     size);
+    const exr_result_t rv = exr_write_scanline_chunk(
+        const_cast<exr_context_t>(enc->context), enc->part_index, enc->chunk.start_y, bytes, size);
     if (rv == EXR_ERR_SUCCESS && enc->encoding_user_data) {
         auto* keep = static_cast<std::vector<uint8_t>*>(enc->encoding_user_data);
         const auto* b = static_cast<const uint8_t*>(bytes);
@@ -106,8 +105,7 @@ public:
                         ++stats_.chunks_copied;
                         continue;
                     }
-                    std::fill(buf.begin(), buf.begin() + size_t(width_) * (y1 - y) * nc,
-                              *constant);
+                    std::fill(buf.begin(), buf.begin() + size_t(width_) * (y1 - y) * nc, *constant);
                     keep = &bytes;
                 }
                 exr_chunk_info_t chunk;
@@ -172,8 +170,7 @@ void fsync_folder(const std::string& dir) {
 } // namespace
 
 ExrWriteStats write_exr_parts(const std::string& path, int width, int height,
-                              const std::vector<ExrPartSource>& parts,
-                              ExrCompression compression) {
+                              const std::vector<ExrPartSource>& parts, ExrCompression compression) {
     if (parts.empty()) throw std::runtime_error(path + ": no image parts to write");
     if (width <= 0 || height <= 0) throw std::runtime_error(path + ": empty image");
     const fs::path dest(path);
@@ -196,7 +193,8 @@ ExrWriteStats write_exr_parts(const std::string& path, int width, int height,
     ExrWriteStats stats;
     try {
         file.fd = ::open(file.path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-        if (file.fd < 0) throw std::runtime_error(std::string("cannot create: ") + std::strerror(errno));
+        if (file.fd < 0)
+            throw std::runtime_error(std::string("cannot create: ") + std::strerror(errno));
         g_last_error.clear();
         exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
         init.user_data = &file;
@@ -204,11 +202,11 @@ ExrWriteStats write_exr_parts(const std::string& path, int width, int height,
         init.error_handler_fn = &keep_error;
         auto check = [&](exr_result_t rv, const std::string& what) {
             if (rv == EXR_ERR_SUCCESS) return;
-            throw std::runtime_error(what + ": " +
-                                     (file.error.empty() ? (g_last_error.empty()
-                                                                ? exr_get_default_error_message(rv)
-                                                                : g_last_error)
-                                                         : file.error));
+            throw std::runtime_error(
+                what + ": " +
+                (file.error.empty()
+                     ? (g_last_error.empty() ? exr_get_default_error_message(rv) : g_last_error)
+                     : file.error));
         };
         check(exr_start_write(&ctx, file.path.c_str(), EXR_WRITE_FILE_DIRECTLY, &init), "start");
         // Attribute and channel names longer than 31 bytes ("umbra/zero_radiance_paths_percent",
@@ -236,10 +234,12 @@ ExrWriteStats write_exr_parts(const std::string& path, int width, int height,
         check(exr_finish(&ctx), "finish");
         ctx = nullptr;
         if (!file.error.empty()) throw std::runtime_error(file.error);
-        if (::fsync(file.fd) != 0) throw std::runtime_error(std::string("cannot sync: ") + std::strerror(errno));
+        if (::fsync(file.fd) != 0)
+            throw std::runtime_error(std::string("cannot sync: ") + std::strerror(errno));
         const int fd = file.fd;
         file.fd = -1;
-        if (::close(fd) != 0) throw std::runtime_error(std::string("cannot close: ") + std::strerror(errno));
+        if (::close(fd) != 0)
+            throw std::runtime_error(std::string("cannot close: ") + std::strerror(errno));
         fs::rename(file.path, dest);
         fsync_folder(dir.string());
     } catch (const std::exception& e) {

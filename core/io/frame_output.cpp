@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
-#include <stdexcept>
 #include <set>
+#include <stdexcept>
 
 #include "core/io/exr_writer.h"
 
@@ -258,10 +258,9 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
         parts.back().attributes["umbra/aov"] = "scattered_all";
     }
     if (layout.aovs().zero_radiance) {
-        parts.push_back(base_part("zero_radiance", base,
-                                  {{"zero_radiance.Y",
-                                    frame.base_channel(layout.zero_radiance_channel())}},
-                                  common));
+        parts.push_back(base_part(
+            "zero_radiance", base,
+            {{"zero_radiance.Y", frame.base_channel(layout.zero_radiance_channel())}}, common));
         parts.back().attributes["umbra/casters"] = "";
         parts.back().attributes["umbra/aov"] = "zero_radiance";
         const int zc = frame.base_channel(layout.zero_radiance_channel());

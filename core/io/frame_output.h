@@ -1,6 +1,7 @@
 #pragma once
-// A rendered frame -> its multi-part EXR (docs/exr-layout.md): part `rgba` first, then one part per shadow
-// layer, every part tagged with the caster set it measures. Shared by `umbra render` and the farm.
+// A rendered frame -> its multi-part EXR (docs/exr-layout.md): part `rgba` first, then one part per
+// shadow layer, every part tagged with the caster set it measures. Shared by `umbra render` and the
+// farm.
 #include <map>
 #include <string>
 #include <vector>

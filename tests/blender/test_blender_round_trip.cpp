@@ -181,9 +181,9 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
                           &out),
               0)
         << out;
-    Process coordinator({UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file",
-                         dir + "/port", "--data", dir + "/data", "--output-root", dir + "/out",
-                         "--validator", UMBRA_VALIDATE},
+    Process coordinator({UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file", dir + "/port",
+                         "--data", dir + "/data", "--output-root", dir + "/out", "--validator",
+                         UMBRA_VALIDATE},
                         dir + "/coordinator.log");
     const std::string port = wait_for_file(dir + "/port", 20);
     ASSERT_FALSE(port.empty()) << "the coordinator did not start; see " << dir;
@@ -195,8 +195,8 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
                                      "--cache", dir + "/cache-" + name, "--name", name},
             dir + "/" + name + ".log"));
     const std::string work = dir + "/work";
-    ASSERT_EQ(run_command("BLENDER_USER_SCRIPTS=" + dir + "/bl/scripts BLENDER_USER_CONFIG=" +
-                              dir + "/bl/config timeout 600 blender -b " + dir +
+    ASSERT_EQ(run_command("BLENDER_USER_SCRIPTS=" + dir + "/bl/scripts BLENDER_USER_CONFIG=" + dir +
+                              "/bl/config timeout 600 blender -b " + dir +
                               "/shot/smoke.blend --python " + kRoot +
                               "/tests/blender/farm_round_trip.py -- " + UMBRA_ADDON_ZIP + " " +
                               UMBRA_CLI + " " + target + " " + work + " smoke 2>&1",
@@ -233,7 +233,8 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
     // formula in blender/umbra_blender/compositor.py).
     const Rgb main = rgb_of(frames + "0008.exr", "rgba");
     const Rgb layer = rgb_of(frames + "0008.exr", "shadow_smoke");
-    const Rgb comp_main = rgb_of(work + "/comp_main.exr"), removed = rgb_of(work + "/comp_removed.exr"),
+    const Rgb comp_main = rgb_of(work + "/comp_main.exr"),
+              removed = rgb_of(work + "/comp_removed.exr"),
               tinted = rgb_of(work + "/comp_tinted.exr");
     ASSERT_EQ(removed.w, main.w);
     ASSERT_EQ(removed.h, main.h);
@@ -271,7 +272,8 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
     // Without catchers the layer there would hold what the plume hides (the sky behind it).
     ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " render " + work +
                               "/farm/Scene/scene.json --frames 8 --remove smoke -q "
-                              "--no-preview -o " + dir + "/no_smoke.exr 2>&1",
+                              "--no-preview -o " +
+                              dir + "/no_smoke.exr 2>&1",
                           &out),
               0)
         << out;

@@ -124,8 +124,7 @@ TEST(FarmTextures, FilesOutsideTheScenesFolderTravelUnderTheirCommonRoot) {
               0)
         << out;
     expect_identical_exr(dir + "/out/outside.exr", dir + "/local.exr");
-    ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " status --coordinator " + farm.target +
-                              " 2>&1",
+    ASSERT_EQ(run_command(std::string(UMBRA_CLI) + " status --coordinator " + farm.target + " 2>&1",
                           &out),
               0)
         << out;

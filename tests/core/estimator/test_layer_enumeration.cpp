@@ -25,7 +25,8 @@ std::string sixteen_slabs(int max_order) {
     return R"({"render": {"resolution": [8, 8], "spp": 4, "max_depth": 2},
         "camera": {"eye": [0, 0, 4], "target": [0, 0, 0], "fov": 10},
         "lights": [{"type": "environment", "radiance": 1}],
-        "objects": [)" + objects + R"(], "shadow_layers": {"casters": [)" + casters +
+        "objects": [)" +
+           objects + R"(], "shadow_layers": {"casters": [)" + casters +
            "], \"max_order\": " + std::to_string(max_order) + "}}";
 }
 

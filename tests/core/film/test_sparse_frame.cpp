@@ -92,8 +92,7 @@ TEST(SparseFrame, ResolvesBitForBitAsTheDensePathAndWritesItsValues) {
     const ExrPartData& main = part("rgba");
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
-            for (int c = 0; c < 3; ++c)
-                ASSERT_EQ(main.image.at(x, y, 3 - c), dense.at(x, y, c));
+            for (int c = 0; c < 3; ++c) ASSERT_EQ(main.image.at(x, y, 3 - c), dense.at(x, y, c));
     for (int i = 1; i <= 7; ++i) {
         const ExrPartData& layer = part(layer_names[size_t(i - 1)]);
         const ExrPartData& ratio = part("ratio" + layer_names[size_t(i - 1)].substr(6));

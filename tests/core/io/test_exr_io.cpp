@@ -52,14 +52,15 @@ TEST(ExrIo, IncompressiblePixelsRoundTripWithEveryCompression) {
             Image img;
             img.width = w, img.height = h, img.channel_names = {"R", "G", "B", "A"};
             for (int i = 0; i < w * h * 4; ++i) img.data.push_back(u(rng));
-            write_exr(dir + "/r.exr", {{"rgba", &img, {{"R", 0}, {"G", 1}, {"B", 2}, {"A", 3}}, {}}},
-                      comp);
+            write_exr(dir + "/r.exr",
+                      {{"rgba", &img, {{"R", 0}, {"G", 1}, {"B", 2}, {"A", 3}}, {}}}, comp);
             const auto parts = read_exr(dir + "/r.exr");
             ASSERT_EQ(parts.size(), 1u);
             int bad = 0;
             for (int y = 0; y < h; ++y)
                 for (int x = 0; x < w; ++x)
-                    for (int c = 0; c < 4; ++c) bad += parts[0].image.at(x, y, 3 - c) != img.at(x, y, c);
+                    for (int c = 0; c < 4; ++c)
+                        bad += parts[0].image.at(x, y, 3 - c) != img.at(x, y, c);
             EXPECT_EQ(bad, 0) << w << "x" << h << " compression " << int(comp);
         }
 }
