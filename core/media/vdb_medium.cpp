@@ -9,6 +9,7 @@
 #include <openvdb/tools/Statistics.h>
 #include <optional>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "core/media/blackbody.h"
 #include "core/util/log.h"
@@ -18,6 +19,14 @@ namespace {
 
 constexpr int kBlockLog2 = 2; // majorant cells: 4^3 voxels, finer than OpenVDB leaf nodes
 constexpr uint64_t kMaxMajorantCells = uint64_t(64) << 20; // 512 MB of majorants (two arrays)
+// Beyond this many cells over the active bounding box (64 MB of floats), majorants are kept in
+// bricks of 16^3 cells that exist only where voxels are: a sparse cloud, or two voxels far
+// apart, costs what its occupied bricks cost, and rays skip absent bricks whole.
+constexpr uint64_t kMaxDenseMajorantCells = uint64_t(16) << 20;
+constexpr int kBrickLog2 = 4;
+constexpr int kBrick = 1 << kBrickLog2;
+constexpr size_t kBrickCells = size_t(kBrick) * kBrick * kBrick;
+bool g_force_sparse_majorants = false;
 constexpr int kBlock = 1 << kBlockLog2;
 
 void init_openvdb_once() {
@@ -40,13 +49,44 @@ struct VdbMedium::Impl {
     // interpolation stencil reaches one voxel into the neighbours).
     openvdb::Coord block_lo; // block coordinates of cell (0,0,0)
     int dims[3] = {0, 0, 0};
-    std::vector<float> cell_max;
+    std::vector<float> cell_max; // dense: dims[0] * dims[1] * dims[2] cells
     float global_max = 0;
+    // Sparse (large boxes): bricks of kBrick^3 cells, by brick coordinates.
+    bool sparse = false;
+    int brick_dims[3] = {0, 0, 0};
+    std::unordered_map<uint64_t, uint32_t> brick_index;
+    std::vector<float> brick_cells; // kBrickCells per brick, x fastest
 
-    float& cell(int x, int y, int z) { return cell_max[(size_t(z) * dims[1] + y) * dims[0] + x]; }
+    uint64_t brick_key(int bx, int by, int bz) const {
+        return (uint64_t(bz) * uint64_t(brick_dims[1]) + uint64_t(by)) * uint64_t(brick_dims[0]) +
+               uint64_t(bx);
+    }
+    // The brick's cells, or null when it holds none.
+    const float* brick(int bx, int by, int bz) const {
+        const auto it = brick_index.find(brick_key(bx, by, bz));
+        return it == brick_index.end() ? nullptr : &brick_cells[size_t(it->second) * kBrickCells];
+    }
+    // Cell (x, y, z) (0 <= x < dims[0] ...) for writing; creates its brick.
+    float& cell_ref(int x, int y, int z) {
+        if (!sparse) return cell_max[(size_t(z) * dims[1] + y) * dims[0] + x];
+        const auto [it, fresh] =
+            brick_index.emplace(brick_key(x >> kBrickLog2, y >> kBrickLog2, z >> kBrickLog2),
+                                uint32_t(brick_cells.size() / kBrickCells));
+        if (fresh) {
+            if ((brick_cells.size() + kBrickCells) > size_t(kMaxMajorantCells))
+                throw std::runtime_error(
+                    "the voxels occupy more majorant bricks than the limit of " +
+                    std::to_string(kMaxMajorantCells * sizeof(float) >> 20) + " MB");
+            brick_cells.resize(brick_cells.size() + kBrickCells, 0.0f);
+        }
+        const int m = kBrick - 1;
+        return brick_cells[size_t(it->second) * kBrickCells +
+                           (size_t(z & m) * kBrick + size_t(y & m)) * kBrick + size_t(x & m)];
+    }
     float cell(int x, int y, int z) const {
         return cell_max[(size_t(z) * dims[1] + y) * dims[0] + x];
     }
+    bool has_majorants() const { return sparse ? !brick_cells.empty() : !cell_max.empty(); }
 
     // Extra grids (VdbExtraGrids), each with its own transform.
     struct Scalar {
@@ -149,27 +189,22 @@ void VdbMedium::Impl::build_majorants() {
     const openvdb::Coord hi(bb.max().x() >> kBlockLog2, bb.max().y() >> kBlockLog2,
                             bb.max().z() >> kBlockLog2);
     block_lo = lo - openvdb::Coord(1);
-    // The majorant grid is dense over the active bounding box: refuse one that would not fit
-    // (two voxels far apart in a 20 KB file must not ask for terabytes) with what it would need.
+    // Dense over the active bounding box while that is small; bricks where voxels are beyond.
     double cells = 1;
     for (int a = 0; a < 3; ++a) cells *= double(hi[a]) - lo[a] + 3;
-    if (cells > double(kMaxMajorantCells)) {
-        auto extent = [&](int a) { return std::to_string(int64_t(bb.max()[a]) - bb.min()[a] + 1); };
-        throw std::runtime_error(
-            "the active voxels span " + extent(0) + " x " + extent(1) + " x " + extent(2) +
-            " voxels; their majorant grid would need " +
-            std::to_string(uint64_t(cells * 2 * sizeof(float) / double(1 << 20))) +
-            " MB, over the limit of " +
-            std::to_string(kMaxMajorantCells * 2 * sizeof(float) >> 20) + " MB");
-    }
     for (int a = 0; a < 3; ++a) dims[a] = hi[a] - lo[a] + 3;
-    std::vector<float> raw(size_t(dims[0]) * dims[1] * dims[2], 0.0f);
+    sparse = g_force_sparse_majorants || cells > double(kMaxDenseMajorantCells);
+    if (sparse)
+        for (int a = 0; a < 3; ++a) brick_dims[a] = (dims[a] + kBrick - 1) >> kBrickLog2;
+    else
+        cell_max.assign(size_t(dims[0]) * dims[1] * dims[2], 0.0f);
+    // Raw maxima first (the density grid's values), scaled below.
     auto raw_at = [&](const openvdb::Coord& block) -> float* {
         const openvdb::Coord c = block - block_lo;
         if (c.x() < 0 || c.y() < 0 || c.z() < 0 || c.x() >= dims[0] || c.y() >= dims[1] ||
             c.z() >= dims[2])
             return nullptr;
-        return &raw[(size_t(c.z()) * dims[1] + c.y()) * dims[0] + c.x()];
+        return &cell_ref(c.x(), c.y(), c.z());
     };
     const openvdb::FloatTree& tree = grid->tree();
     // Trilinear interpolation at x reads the voxels floor(x) and floor(x) + 1 on each axis, so a
@@ -191,10 +226,12 @@ void VdbMedium::Impl::build_majorants() {
         it.getBoundingBox(tb);
         raise(tb.min(), tb.max(), *it);
     }
-    cell_max.resize(raw.size());
-    for (size_t i = 0; i < raw.size(); ++i) {
-        cell_max[i] = raw[i] * scale;
-        global_max = std::max(global_max, raw[i]);
+    for (float* m : {cell_max.data(), brick_cells.data()}) {
+        const size_t n = m == cell_max.data() ? cell_max.size() : brick_cells.size();
+        for (size_t i = 0; i < n; ++i) {
+            global_max = std::max(global_max, m[i]);
+            m[i] *= scale;
+        }
     }
     if (!glowing.empty()) {
         // One block is kBlock voxels: a floor of one tentative collision per block, in world
@@ -209,7 +246,7 @@ void VdbMedium::Impl::build_majorants() {
                         if (c.x() < 0 || c.y() < 0 || c.z() < 0 || c.x() >= dims[0] ||
                             c.y() >= dims[1] || c.z() >= dims[2])
                             continue;
-                        float& m = cell_max[(size_t(c.z()) * dims[1] + c.y()) * dims[0] + c.x()];
+                        float& m = cell_ref(c.x(), c.y(), c.z());
                         m = std::max(m, emission_floor);
                     }
     }
@@ -346,7 +383,7 @@ void march_cells(const Vec3& o, const Vec3& d, float t0, float t1, const int lo[
 
 void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const {
     const Impl& im = *impl_;
-    if (im.cell_max.empty()) return;
+    if (!im.has_majorants()) return;
     // Work in fine-cell units: p(t) = o + t d with the same t as the world-space ray.
     const Vec3 o = im.world_to_index.point(ray.o) / float(kBlock) -
                    Vec3(float(im.block_lo.x()), float(im.block_lo.y()), float(im.block_lo.z()));
@@ -356,12 +393,10 @@ void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& v
     grid_box.hi = Vec3(float(im.dims[0]), float(im.dims[1]), float(im.dims[2]));
     float t0 = tmin, t1 = tmax;
     if (!grid_box.intersect({o, d}, t0, t1) || t1 <= t0) return;
-    const int lo[3] = {0, 0, 0};
     // Contiguous cells with the same bound are merged into one segment before visiting.
     MajorantSegment pending{0, 0, 0};
     bool go = true;
-    march_cells(o, d, t0, t1, lo, im.dims, [&](const int* c, float fa, float fb) {
-        const float maj = im.cell(c[0], c[1], c[2]);
+    auto take = [&](float maj, float fa, float fb) {
         if (pending.sigma_major > 0 && (pending.t1 != fa || pending.sigma_major != maj)) {
             go = visitor.visit(pending);
             pending.sigma_major = 0;
@@ -374,8 +409,39 @@ void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& v
                 pending = {fa, fb, maj};
         }
         return true;
-    });
+    };
+    if (!im.sparse) {
+        const int lo[3] = {0, 0, 0};
+        march_cells(o, d, t0, t1, lo, im.dims, [&](const int* c, float fa, float fb) {
+            return take(im.cell(c[0], c[1], c[2]), fa, fb);
+        });
+    } else {
+        // Bricks first (same t: both scale o and d alike); an absent brick is skipped whole,
+        // a present one walked cell by cell.
+        const Vec3 ob = o / float(kBrick), db = d / float(kBrick);
+        const int blo[3] = {0, 0, 0};
+        march_cells(ob, db, t0, t1, blo, im.brick_dims, [&](const int* b, float ba, float bb) {
+            const float* cells = im.brick(b[0], b[1], b[2]);
+            if (!cells) return true;
+            int lo[3], hi[3];
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = b[a] << kBrickLog2;
+                hi[a] = std::min(lo[a] + kBrick, im.dims[a]);
+            }
+            const int m = kBrick - 1;
+            march_cells(o, d, ba, bb, lo, hi, [&](const int* c, float fa, float fb) {
+                const float maj = cells[(size_t(c[2] & m) * kBrick + size_t(c[1] & m)) * kBrick +
+                                        size_t(c[0] & m)];
+                return take(maj, fa, fb);
+            });
+            return go;
+        });
+    }
     if (go && pending.sigma_major > 0) visitor.visit(pending);
+}
+
+void VdbMedium::force_sparse_majorants(bool on) {
+    g_force_sparse_majorants = on;
 }
 
 namespace {
@@ -452,7 +518,9 @@ float VdbMedium::max_density() const {
     return impl_->global_max;
 }
 size_t VdbMedium::memory_bytes() const {
-    return impl_->grid->memUsage() + impl_->cell_max.size() * sizeof(float);
+    return impl_->grid->memUsage() +
+           (impl_->cell_max.size() + impl_->brick_cells.size()) * sizeof(float) +
+           impl_->brick_index.size() * 32;
 }
 
 } // namespace umbra

@@ -34,6 +34,9 @@ public:
     float sigma_t(const Vec3& p) const override;
     bool homogeneous() const override { return false; }
     Bounds3 world_bounds() const override;
+    // Majorants in bricks where voxels are, whatever the bounding box (tests: the sparse store
+    // against the dense one on the same grid). Takes effect for media loaded afterwards.
+    static void force_sparse_majorants(bool on);
     // Statistics for tests and benchmarks.
     size_t active_voxels() const;
     float max_density() const;

@@ -141,7 +141,6 @@ TEST_F(HostileUploads, EveryHostileFileIsRefusedQuicklyAndTheCoordinatorStaysSma
     };
     const std::vector<Case> cases = {
         {"truncated.vdb", medium, ball.substr(0, 2048)},
-        {"far_apart.vdb", medium, vdb_bytes(dir, {{0, 0, 0}, {40000, 40000, 40000}})},
         {"garbled.vdb", medium, garbled},
         {"empty.vdb", medium, ""},
         {"count_bomb.ply", mesh, ply_header + std::string(24, '\1')},
