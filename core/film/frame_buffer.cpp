@@ -70,6 +70,32 @@ void FrameBuffer::merge(const TileResult& tile) {
     stats_.add(tile.stats);
 }
 
+template <class F> void FrameBuffer::for_each_layer_mean(F&& visit) const {
+    // Chunks of one pixel (disjoint sample ranges) in sample order, whatever order the tiles
+    // arrived in, so the bits do not depend on arrival; a chunk's pixels in order.
+    std::vector<const SparseChunk*> order;
+    for (const SparseChunk& ch : chunks_) order.push_back(&ch);
+    std::stable_sort(order.begin(), order.end(), [](const SparseChunk* a, const SparseChunk* b) {
+        return a->task.sample_begin < b->task.sample_begin;
+    });
+    for (const SparseChunk* chp : order) {
+        const SparseChunk& ch = *chp;
+        const TileTask& t = ch.task;
+        for (int y = t.y0; y < t.y1; ++y)
+            for (int x = t.x0; x < t.x1; ++x) {
+                const size_t lp = size_t(y - t.y0) * t.width() + (x - t.x0);
+                const size_t p = size_t(y) * width_ + x;
+                const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
+                for (uint32_t e = ch.layer_begin[lp]; e < ch.layer_begin[lp + 1]; ++e) {
+                    const LayerSum& l = ch.layers[e];
+                    const float mean[3] = {float(l.rgb[0] * inv), float(l.rgb[1] * inv),
+                                           float(l.rgb[2] * inv)};
+                    visit(p, l.layer, mean);
+                }
+            }
+    }
+}
+
 Image FrameBuffer::resolve(std::vector<std::string> channel_names) const {
     if (int(channel_names.size()) != channels_)
         throw std::invalid_argument("channel names do not match the frame's channels");
@@ -85,30 +111,11 @@ Image FrameBuffer::resolve(std::vector<std::string> channel_names) const {
         for (int c = 0; c < 4; ++c) out[c] = float(b[c] * inv);
         for (int c = 4; c < base_channels_; ++c) out[layer_end + c - 4] = float(b[c] * inv);
     }
-    // Chunks of one pixel (disjoint sample ranges) are added in sample order, whatever order the
-    // tiles arrived in, so the bits do not depend on arrival.
-    std::vector<const SparseChunk*> order;
-    for (const SparseChunk& ch : chunks_) order.push_back(&ch);
-    std::stable_sort(order.begin(), order.end(), [](const SparseChunk* a, const SparseChunk* b) {
-        return a->task.sample_begin < b->task.sample_begin;
+    for_each_layer_mean([&](size_t p, uint32_t layer, const float mean[3]) {
+        // Chunks of one pixel come from disjoint sample ranges: add their means.
+        float* d = &img.data[p * channels_ + 4 + 3 * (layer - 1)];
+        for (int c = 0; c < 3; ++c) d[c] += mean[c];
     });
-    for (const SparseChunk* chp : order) {
-        const SparseChunk& ch = *chp;
-        const TileTask& t = ch.task;
-        for (int y = t.y0; y < t.y1; ++y)
-            for (int x = t.x0; x < t.x1; ++x) {
-                const size_t lp = size_t(y - t.y0) * t.width() + (x - t.x0);
-                const size_t p = size_t(y) * width_ + x;
-                const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
-                float* out = &img.data[p * channels_];
-                for (uint32_t e = ch.layer_begin[lp]; e < ch.layer_begin[lp + 1]; ++e) {
-                    const LayerSum& l = ch.layers[e];
-                    float* d = out + 4 + 3 * (l.layer - 1);
-                    // Chunks of one pixel come from disjoint sample ranges: add their means.
-                    for (int c = 0; c < 3; ++c) d[c] += float(l.rgb[c] * inv);
-                }
-            }
-    }
     return img;
 }
 
@@ -128,34 +135,17 @@ ResolvedFrame FrameBuffer::resolve_sparse(const std::vector<std::string>& channe
         const double* b = &sums_[p * base_channels_];
         for (int c = 0; c < base_channels_; ++c) out[c] = float(b[c] * inv);
     }
-    // Each layer's contributions in the order resolve() adds them (chunks by sample range, a
-    // chunk's pixels in order), then stably sorted by pixel and summed from 0 per pixel: the
+    // Each layer's contributions in the order resolve() adds them (for_each_layer_mean), then
+    // stably sorted by pixel and summed from 0 per pixel: the
     // same float additions in the same order, so the same bits.
     struct Entry {
         uint32_t pixel;
         float rgb[3];
     };
     std::vector<std::vector<Entry>> per_layer(static_cast<size_t>(num_layers_));
-    std::vector<const SparseChunk*> order;
-    for (const SparseChunk& ch : chunks_) order.push_back(&ch);
-    std::stable_sort(order.begin(), order.end(), [](const SparseChunk* a, const SparseChunk* b) {
-        return a->task.sample_begin < b->task.sample_begin;
+    for_each_layer_mean([&](size_t p, uint32_t layer, const float mean[3]) {
+        per_layer[layer - 1].push_back({uint32_t(p), {mean[0], mean[1], mean[2]}});
     });
-    for (const SparseChunk* chp : order) {
-        const SparseChunk& ch = *chp;
-        const TileTask& t = ch.task;
-        for (int y = t.y0; y < t.y1; ++y)
-            for (int x = t.x0; x < t.x1; ++x) {
-                const size_t lp = size_t(y - t.y0) * t.width() + (x - t.x0);
-                const uint32_t p = uint32_t(size_t(y) * width_ + x);
-                const double inv = counts_[p] ? 1.0 / counts_[p] : 0.0;
-                for (uint32_t e = ch.layer_begin[lp]; e < ch.layer_begin[lp + 1]; ++e) {
-                    const LayerSum& l = ch.layers[e];
-                    per_layer[l.layer - 1].push_back(
-                        {p, {float(l.rgb[0] * inv), float(l.rgb[1] * inv), float(l.rgb[2] * inv)}});
-                }
-            }
-    }
     for (std::vector<Entry>& entries : per_layer) {
         if (!std::is_sorted(entries.begin(), entries.end(),
                             [](const Entry& a, const Entry& b) { return a.pixel < b.pixel; }))

@@ -44,6 +44,9 @@ private:
         std::vector<uint32_t> layer_begin;
         std::vector<LayerSum> layers;
     };
+    // visit(pixel, layer, mean of the chunk's samples) for every layer sum, in the canonical
+    // order both resolves add them.
+    template <class F> void for_each_layer_mean(F&& visit) const;
     int width_, height_, channels_, num_layers_, base_channels_;
     std::vector<double> sums_; // main + AOV channels, dense
     std::vector<uint32_t> counts_;

@@ -108,6 +108,11 @@ std::string mean_text(double m) {
     return buf;
 }
 
+// The shadow ratio I / (I + S) of one channel: 1 where nothing is lost.
+float shadow_ratio(double I, double S) {
+    return I + S > 0 ? float(I / (I + S)) : 1.0f;
+}
+
 std::vector<std::string> rgb_names(const std::string& part) {
     return {part + ".R", part + ".G", part + ".B"};
 }
@@ -218,7 +223,7 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
                     for (int c = 0; c < 3; ++c) {
                         const double I = base.data[size_t(frame.pixel[e]) * nb + size_t(c)];
                         const double S = frame.rgb[e * 3 + size_t(c)];
-                        sum += I + S > 0 ? double(float(I / (I + S))) : 1.0;
+                        sum += shadow_ratio(I, S);
                     }
                 p.attributes["umbra/mean"] = mean_text(n ? sum / double(3 * n) : 0.0);
             }
@@ -233,7 +238,7 @@ ExrWriteStats write_frame_exr(const std::string& path, const Scene& scene,
                     for (int c = 0; c < 3; ++c) {
                         const double I = b.data[(size_t(y0) * f->width + k) * nb + size_t(c)];
                         const double S = (*layer)[k * 3 + size_t(c)];
-                        out[k * 3 + size_t(c)] = I + S > 0 ? float(I / (I + S)) : 1.0f;
+                        out[k * 3 + size_t(c)] = shadow_ratio(I, S);
                     }
                 return std::nullopt;
             };
