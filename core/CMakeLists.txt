@@ -10,6 +10,7 @@ add_custom_command(
 
 # umbra_core: the renderer library. No networking, no database.
 add_library(umbra_core STATIC
+  math/motion.cpp
   math/transform.cpp
   sampling/sampler.cpp
   sampling/distribution.cpp

@@ -51,7 +51,8 @@ void surface_filter(const RTCFilterFunctionNArguments* args) {
                 {RTCRayN_org_x(args->ray, args->N, i), RTCRayN_org_y(args->ray, args->N, i),
                  RTCRayN_org_z(args->ray, args->N, i)},
                 {RTCRayN_dir_x(args->ray, args->N, i), RTCRayN_dir_y(args->ray, args->N, i),
-                 RTCRayN_dir_z(args->ray, args->N, i)}};
+                 RTCRayN_dir_z(args->ray, args->N, i)},
+                RTCRayN_time(args->ray, args->N, i)};
             SurfaceHit hit;
             hit.t = RTCRayN_tfar(args->ray, args->N, i);
             hit.object = data->object;
@@ -110,6 +111,7 @@ struct Accel::Impl {
         int object = -1;
         const TriangleMesh* mesh = nullptr;
         Sphere sphere;
+        const Motion* motion = nullptr; // moving geometry, or null
     };
     std::vector<Geom> geoms;
     std::vector<const TriangleMesh*> meshes;          // per geometry id, for crossing facings
@@ -143,16 +145,24 @@ Accel::~Accel() {
 }
 
 void Accel::add_mesh(const TriangleMesh& mesh, int object, int caster,
-                     const SurfaceCoverage* coverage) {
+                     const SurfaceCoverage* coverage, const Motion* motion) {
     RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    if (motion && !motion->moves()) motion = nullptr;
+    const size_t steps = motion ? motion->steps.size() : 1;
+    if (motion) rtcSetGeometryTimeStepCount(g, unsigned(steps));
     // Embree may read 16 bytes past the last vertex with SSE loads; Vec3 arrays from std::vector
     // are followed by allocator slack in practice, but copy into padded buffers to be safe.
-    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-        vb[3 * i] = mesh.positions[i].x;
-        vb[3 * i + 1] = mesh.positions[i].y;
-        vb[3 * i + 2] = mesh.positions[i].z;
+    for (size_t k = 0; k < steps; ++k) {
+        float* vb = static_cast<float*>(
+            rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, unsigned(k), RTC_FORMAT_FLOAT3,
+                                    3 * sizeof(float), mesh.positions.size()));
+        for (size_t i = 0; i < mesh.positions.size(); ++i) {
+            const Vec3 p =
+                motion ? Motion::point(motion->steps[k], mesh.positions[i]) : mesh.positions[i];
+            vb[3 * i] = p.x;
+            vb[3 * i + 1] = p.y;
+            vb[3 * i + 2] = p.z;
+        }
     }
     unsigned* ib = static_cast<unsigned*>(
         rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
@@ -162,21 +172,33 @@ void Accel::add_mesh(const TriangleMesh& mesh, int object, int caster,
     rtcCommitGeometry(g);
     const unsigned id = rtcAttachGeometry(impl_->scene, g);
     rtcReleaseGeometry(g);
-    impl_->record(id, {object, &mesh, {}});
+    impl_->record(id, {object, &mesh, {}, motion});
 }
 
 void Accel::add_sphere(const Sphere& sphere, int object, int caster,
-                       const SurfaceCoverage* coverage) {
+                       const SurfaceCoverage* coverage, const Motion* motion) {
     RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_SPHERE_POINT);
-    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), 1));
-    vb[0] = sphere.center.x, vb[1] = sphere.center.y, vb[2] = sphere.center.z;
-    vb[3] = sphere.radius;
+    if (motion && !motion->moves()) motion = nullptr;
+    const size_t steps = motion ? motion->steps.size() : 1;
+    if (motion) rtcSetGeometryTimeStepCount(g, unsigned(steps));
+    for (size_t k = 0; k < steps; ++k) {
+        float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+            g, RTC_BUFFER_TYPE_VERTEX, unsigned(k), RTC_FORMAT_FLOAT4, 4 * sizeof(float), 1));
+        Vec3 c = sphere.center;
+        float r = sphere.radius;
+        if (motion) {
+            // The loader lets spheres move only by similarities: any axis's stretch is the scale.
+            c = Motion::point(motion->steps[k], c);
+            r *= length(Motion::vector(motion->steps[k], Vec3(1, 0, 0)));
+        }
+        vb[0] = c.x, vb[1] = c.y, vb[2] = c.z;
+        vb[3] = r;
+    }
     impl_->attach_filter(g, object, caster, coverage);
     rtcCommitGeometry(g);
     const unsigned id = rtcAttachGeometry(impl_->scene, g);
     rtcReleaseGeometry(g);
-    impl_->record(id, {object, nullptr, sphere});
+    impl_->record(id, {object, nullptr, sphere, motion});
 }
 
 void Accel::commit() {
@@ -188,7 +210,7 @@ static void fill_ray(RTCRay& r, const Ray& ray, float tmin, float tmax) {
     r.dir_x = ray.d.x, r.dir_y = ray.d.y, r.dir_z = ray.d.z;
     r.tnear = tmin;
     r.tfar = tmax;
-    r.time = 0;
+    r.time = ray.time;
     r.mask = 0xffffffffu;
     r.id = 0;
     r.flags = 0;
@@ -219,9 +241,13 @@ bool Accel::intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit,
     if (g.mesh) {
         const uint32_t* idx = &g.mesh->indices[3 * rh.hit.primID];
         const Vec3& p0 = g.mesh->positions[idx[0]];
-        hit->ng = normalize(cross(g.mesh->positions[idx[1]] - p0, g.mesh->positions[idx[2]] - p0));
+        const Vec3 n = cross(g.mesh->positions[idx[1]] - p0, g.mesh->positions[idx[2]] - p0);
+        // Where the triangle is at the ray's time: its normal moves with the map.
+        hit->ng = normalize(g.motion ? Motion::normal(g.motion->at(ray.time), n) : n);
     } else {
-        hit->ng = normalize(ray.at(hit->t) - g.sphere.center);
+        const Vec3 c =
+            g.motion ? Motion::point(g.motion->at(ray.time), g.sphere.center) : g.sphere.center;
+        hit->ng = normalize(ray.at(hit->t) - c);
     }
     hit->u = rh.hit.u;
     hit->v = rh.hit.v;

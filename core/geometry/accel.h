@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/geometry/mesh.h"
+#include "core/math/motion.h"
 
 namespace umbra {
 
@@ -46,10 +47,13 @@ public:
     // queries can then pass through chosen casters in one traversal (Embree filter functions)
     // instead of being restarted at every caster surface.
     // `coverage` (owned by the caller, outliving the Accel) makes the surface partly there.
+    // `motion` (outliving the Accel; null or not moving: still) moves the surface within the
+    // shutter: Embree gets one copy of its vertices per motion step and rays meet it where it
+    // is at their time.
     void add_mesh(const TriangleMesh& mesh, int object, int caster = -1,
-                  const SurfaceCoverage* coverage = nullptr);
+                  const SurfaceCoverage* coverage = nullptr, const Motion* motion = nullptr);
     void add_sphere(const Sphere& sphere, int object, int caster = -1,
-                    const SurfaceCoverage* coverage = nullptr);
+                    const SurfaceCoverage* coverage = nullptr, const Motion* motion = nullptr);
     void commit();
 
     // Closest hit with t in (tmin, tmax), ignoring casters whose bit is set in `pass_through`.

@@ -38,9 +38,10 @@ bool PathTracer::intersect(const Ray& ray, uint32_t skipped, RenderStats& stats,
     return scene_.accel->intersect(ray, 0.0f, kInfinity, hit, skipped);
 }
 
-void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs,
-                            Pcg32& rng, RenderStats& stats, ShadowResult* r) const {
-    const Ray ray{p, d};
+void PathTracer::shadow_ray(const Vec3& p, const Vec3& d, float dist, float time,
+                            const CasterState& cs, Pcg32& rng, RenderStats& stats,
+                            ShadowResult* r) const {
+    const Ray ray{p, d, time};
     const float tmax = std::isinf(dist) ? kInfinity : dist * (1 - 1e-4f);
     r->common = Rgb(1.0f);
     r->zero = 0;
@@ -122,9 +123,9 @@ void PathTracer::distribute(const Rgb& value, uint32_t m, uint32_t interacted, i
 }
 
 template <class F, class P>
-void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs,
-                              bool tracking, int depth, const Rgb& beta, Sampler& sampler,
-                              RenderStats& stats, const F& f, const P& pdf,
+void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
+                              const CasterState& cs, bool tracking, int depth, const Rgb& beta,
+                              Sampler& sampler, RenderStats& stats, const F& f, const P& pdf,
                               ContributionList& out) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
@@ -151,7 +152,7 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterS
     }
     scs.interacted |= emitter;
     LightSample ls;
-    if (!sample_light(light, p, u, &ls) || ls.pdf <= 0) return;
+    if (!sample_light(light, p, u, &ls, time) || ls.pdf <= 0) return;
     const Rgb fv = f(ls.wi);
     if (is_black(fv)) return;
     const Vec3 origin = is_black(offset_n) ? p : offset_origin(p, offset_n, ls.wi);
@@ -166,7 +167,7 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, const CasterS
         if (dist > 0) dir = to / dist;
     }
     ShadowResult sr;
-    shadow_ray(origin, dir, dist, scs, sampler.rng(), stats, &sr);
+    shadow_ray(origin, dir, dist, time, scs, sampler.rng(), stats, &sr);
     if (is_black(sr.common)) return;
     const float light_pdf = ls.pdf * light_select_pmf();
     const float w = light.is_delta() || strategy == DirectLighting::LightOnly
@@ -315,12 +316,12 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             on_vertex(scene_.medium_catcher[ev.medium], scene_.medium_caster[ev.medium]);
             const Medium& m = media.medium(ev.medium);
             const Vec3 p = ray.at(ev.t);
-            beta *= m.albedo_at(p);
+            beta *= media.albedo_at(ev.medium, ray, ev.t);
             if (++depth > settings.max_depth || is_black(beta)) break;
             const Vec3 wo = -ray.d;
             const float g = m.g;
             direct_light(
-                p, Vec3(0.0f), cs, tracking, depth, beta, sampler, stats,
+                p, Vec3(0.0f), ray.time, cs, tracking, depth, beta, sampler, stats,
                 [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
                 [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out);
             float pdf;
@@ -329,7 +330,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             specular = false;
             prev_pdf = pdf;
             prev_p = p;
-            ray = {p, wi};
+            ray = {p, wi, ray.time};
             cone_width += cone_spread * ev.t;
             cone_spread += 0.25f;
         } else if (!found) {
@@ -367,7 +368,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             Vec3 tangent_normal(0, 0, 1);
             if (!textures.empty()) {
                 textured = scene_.materials[obj.material];
-                sp = shading_point(obj, hit, p, cone_at_hit);
+                sp = shading_point(obj, hit, p, cone_at_hit, ray.time);
                 apply_textures(textures, scene_.textures, sp.tex, &textured, &tangent_normal);
             }
             const Material& mat = textures.empty() ? scene_.materials[obj.material] : textured;
@@ -394,8 +395,10 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             if (obj.mesh && !obj.mesh->normals.empty()) {
                 const uint32_t* idx = &obj.mesh->indices[3 * hit.primitive];
                 const float w0 = 1 - hit.u - hit.v;
-                ns = normalize(obj.mesh->normals[idx[0]] * w0 + obj.mesh->normals[idx[1]] * hit.u +
-                               obj.mesh->normals[idx[2]] * hit.v);
+                ns = obj.mesh->normals[idx[0]] * w0 + obj.mesh->normals[idx[1]] * hit.u +
+                     obj.mesh->normals[idx[2]] * hit.v;
+                if (obj.motion.moves()) ns = Motion::normal(obj.motion.at(ray.time), ns);
+                ns = normalize(ns);
                 if (dot(ns, n) < 0) ns = -ns;
             }
             if (tangent_normal.z < 1) ns = bend_normal(ns, n, sp, tangent_normal);
@@ -413,7 +416,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             };
             if (!bsdf_is_delta(mat)) {
                 direct_light(
-                    p, n, cs, tracking, depth, beta, sampler, stats,
+                    p, n, ray.time, cs, tracking, depth, beta, sampler, stats,
                     [&](const Vec3& wi) {
                         const Vec3 l = frame.to_local(wi);
                         if (!sides_agree(wi, l)) return Rgb(0.0f);
@@ -430,7 +433,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             specular = bs.delta;
             prev_pdf = bs.pdf;
             prev_p = p;
-            ray = {offset_origin(p, n, wi), wi};
+            ray = {offset_origin(p, n, wi), wi, ray.time};
             cone_width = cone_at_hit;
             if (!bs.delta)
                 cone_spread += mat.type == MaterialType::Diffuse ? 0.25f : 0.5f * mat.roughness;

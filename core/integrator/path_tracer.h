@@ -49,12 +49,13 @@ private:
 
     template <class F, class P>
     // `tracking`: false before the first catcher vertex (casters are then ordinary objects).
-    void direct_light(const Vec3& p, const Vec3& offset_n, const CasterState& cs, bool tracking,
-                      int depth, const Rgb& beta, Sampler& sampler, RenderStats& stats, const F& f,
-                      const P& pdf, ContributionList& out) const;
+    // `time`: the path's shutter position, which every ray of the path shares.
+    void direct_light(const Vec3& p, const Vec3& offset_n, float time, const CasterState& cs,
+                      bool tracking, int depth, const Rgb& beta, Sampler& sampler,
+                      RenderStats& stats, const F& f, const P& pdf, ContributionList& out) const;
     // Traces the shadow segment from p along d for dist (infinity: to a distant light).
-    void shadow_ray(const Vec3& p, const Vec3& d, float dist, const CasterState& cs, Pcg32& rng,
-                    RenderStats& stats, ShadowResult* r) const;
+    void shadow_ray(const Vec3& p, const Vec3& d, float dist, float time, const CasterState& cs,
+                    Pcg32& rng, RenderStats& stats, ShadowResult* r) const;
     // Splits `value` over the layers M | s for every subset s of the partial casters
     // (docs/estimator.md §4).
     void distribute(const Rgb& value, uint32_t m, uint32_t interacted, int split,

@@ -4,8 +4,10 @@
 
 namespace umbra {
 
-ShadingPoint shading_point(const SceneObject& obj, const SurfaceHit& hit, const Vec3& p,
-                           float width) {
+namespace {
+
+ShadingPoint still_shading_point(const SceneObject& obj, const SurfaceHit& hit, const Vec3& p,
+                                 float width) {
     ShadingPoint sp;
     if (obj.is_sphere) {
         const Sphere& s = obj.sphere;
@@ -39,6 +41,18 @@ ShadingPoint shading_point(const SceneObject& obj, const SurfaceHit& hit, const 
         const Frame f(hit.ng);
         sp.dpdu = f.s, sp.dpdv = f.t;
     }
+    return sp;
+}
+
+} // namespace
+
+ShadingPoint shading_point(const SceneObject& obj, const SurfaceHit& hit, const Vec3& p,
+                           float width, float time) {
+    if (!obj.motion.moves()) return still_shading_point(obj, hit, p, width);
+    const Mat4 m = obj.motion.at(time);
+    ShadingPoint sp = still_shading_point(obj, hit, Motion::point(Motion::inverse(m), p), width);
+    sp.dpdu = Motion::vector(m, sp.dpdu);
+    sp.dpdv = Motion::vector(m, sp.dpdv);
     return sp;
 }
 

@@ -12,9 +12,10 @@ struct ShadingPoint {
     Vec3 dpdu, dpdv; // world-space derivatives of the position along u and v (unnormalised)
 };
 
-// `width` is the ray cone's width at the hit in world units.
+// `width` is the ray cone's width at the hit in world units; `time` the ray's shutter position
+// (a moving object is looked up where it was built, and its tangents moved along).
 ShadingPoint shading_point(const SceneObject& obj, const SurfaceHit& hit, const Vec3& p,
-                           float width);
+                           float width, float time = 0);
 
 // The shading normal `ns` bent by a tangent-space normal `tn` (z along ns, x along +u); `ns`
 // itself if the result would face away from the geometric normal `ng`.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "core/math/motion.h"
 #include "core/sampling/warp.h"
 
 namespace umbra {
@@ -44,10 +45,19 @@ Rgb area_light_emission(const Light& light, const Vec3& n, const Vec3& w) {
     return (light.two_sided || dot(n, w) > 0) ? light.emission : Rgb(0.0f);
 }
 
-bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out) {
+bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, float time) {
+    Vec3 position = light.position, direction = light.direction;
+    if (!light.motion_position.empty()) {
+        size_t i;
+        float f;
+        motion_segment(time, light.motion_position.size(), &i, &f);
+        position = light.motion_position[i] * (1 - f) + light.motion_position[i + 1] * f;
+        direction =
+            normalize(light.motion_direction[i] * (1 - f) + light.motion_direction[i + 1] * f);
+    }
     switch (light.type) {
     case LightType::Point: {
-        const Vec3 d = light.position - p;
+        const Vec3 d = position - p;
         const float d2 = dot(d, d);
         out->dist = std::sqrt(d2);
         out->wi = d / out->dist;
@@ -56,11 +66,11 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out) {
         return true;
     }
     case LightType::Spot: {
-        const Vec3 d = light.position - p;
+        const Vec3 d = position - p;
         const float d2 = dot(d, d);
         out->dist = std::sqrt(d2);
         out->wi = d / out->dist;
-        const float c = dot(-out->wi, light.direction);
+        const float c = dot(-out->wi, direction);
         float falloff = 0;
         if (light.blender_spot) {
             if (c > light.cos_outer) {
@@ -82,12 +92,12 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out) {
         return falloff > 0;
     }
     case LightType::Directional:
-        out->wi = -light.direction;
+        out->wi = -direction;
         if (light.tan_half_angle > 0) {
-            const Frame f(light.direction);
+            const Frame f(direction);
             const Vec2 d = sample_uniform_disk(u);
             const float r = light.tan_half_angle;
-            out->wi = -normalize(light.direction + f.s * (d.x * r) + f.t * (d.y * r));
+            out->wi = -normalize(direction + f.s * (d.x * r) + f.t * (d.y * r));
         }
         out->dist = kInfinity;
         out->li = light.intensity;

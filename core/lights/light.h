@@ -40,6 +40,9 @@ struct Light {
     float area = 0;
     Rgb emission{0.0f};
     bool two_sided = false;
+    // Motion within the shutter (point, spot, directional): position and direction at each
+    // motion step, interpolated linearly (directions renormalised). Empty: still.
+    std::vector<Vec3> motion_position, motion_direction;
     // Image environment, with its orientation (world -> map).
     std::shared_ptr<const EnvironmentImage> image;
     Transform world_to_env;
@@ -60,8 +63,9 @@ struct LightSample {
     float pdf = 0;  // solid-angle density (1 for delta lights)
 };
 
-// Samples incident light at p. Returns false when the sample carries nothing.
-bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out);
+// Samples incident light at p at shutter position `time`. Returns false when the sample carries
+// nothing.
+bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, float time = 0);
 // Solid-angle density with which sample_light picks the point `hit` with normal `n` on an area
 // light, seen from p.
 float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n);

@@ -108,6 +108,9 @@ struct Vec2 {
 
 struct Ray {
     Vec3 o, d; // d is unit length everywhere in the renderer
+    // Shutter position in [0, 1] (core/math/motion.h): every ray of a path carries its camera
+    // sample's time, so moving objects are where they were at that instant.
+    float time = 0;
     Vec3 at(float t) const { return o + d * t; }
 };
 

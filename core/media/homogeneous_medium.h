@@ -11,7 +11,7 @@ class HomogeneousBoxMedium final : public Medium {
 public:
     HomogeneousBoxMedium(float sigma_t, const Transform& object_to_world);
     void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const override;
-    float sigma_t(const Vec3&) const override { return sigma_t_; }
+    float sigma_t(const Vec3&, float) const override { return sigma_t_; }
     bool homogeneous() const override { return true; }
     Bounds3 world_bounds() const override { return bounds_; }
 
@@ -27,7 +27,7 @@ class HomogeneousMeshMedium final : public Medium {
 public:
     HomogeneousMeshMedium(float sigma_t, TriangleMesh mesh);
     void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const override;
-    float sigma_t(const Vec3&) const override { return sigma_t_; }
+    float sigma_t(const Vec3&, float) const override { return sigma_t_; }
     bool homogeneous() const override { return true; }
     Bounds3 world_bounds() const override { return bounds_; }
 

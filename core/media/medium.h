@@ -47,17 +47,18 @@ public:
         });
         march(ray, tmin, tmax, collect);
     }
-    // Extinction at a point inside the medium (world space). Thread-safe.
-    virtual float sigma_t(const Vec3& p) const = 0;
+    // Extinction at a point inside the medium (world space) at shutter position `time`
+    // (core/math/motion.h; only a velocity-blurred medium looks at it). Thread-safe.
+    virtual float sigma_t(const Vec3& p, float time) const = 0;
     // True if sigma_t is constant wherever the medium is: transmittance is then exact.
     virtual bool homogeneous() const = 0;
     virtual Bounds3 world_bounds() const = 0;
 
     // Scattering albedo sigma_s / sigma_t at p: the constant `albedo`, or a colour grid.
-    virtual Rgb albedo_at(const Vec3&) const { return albedo; }
+    virtual Rgb albedo_at(const Vec3&, float /*time*/) const { return albedo; }
     // Emitted radiance per unit length at p (Cycles' convention: not multiplied by density, so
     // flame without smoke glows). Zero unless `emissive`.
-    virtual Rgb emission_at(const Vec3&) const { return Rgb(0.0f); }
+    virtual Rgb emission_at(const Vec3&, float /*time*/) const { return Rgb(0.0f); }
 
     Rgb albedo{1.0f}; // sigma_s / sigma_t
     float g = 0;      // Henyey-Greenstein asymmetry

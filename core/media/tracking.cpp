@@ -49,15 +49,16 @@ struct FreeFlight {
 
 // The majorant segments of every medium in `active` along (tmin, tmax), tagged with their
 // medium, and the sorted distinct distances where any of them starts or ends. False if none.
-bool collect_tagged(const std::vector<const Medium*>& media, const Ray& ray, float tmin, float tmax,
-                    uint64_t active, std::vector<TaggedSegment>& tagged,
+// `local[i]` is the ray in medium i's frame (MediumSet::local_ray).
+bool collect_tagged(const std::vector<const Medium*>& media, const Ray* local, float tmin,
+                    float tmax, uint64_t active, std::vector<TaggedSegment>& tagged,
                     std::vector<float>& breaks) {
     tagged.clear();
     for (size_t i = 0; i < media.size(); ++i) {
         if (!(active >> i & 1)) continue;
         auto& segs = tl_segments;
         segs.clear();
-        media[i]->majorants(ray, tmin, tmax, segs);
+        media[i]->majorants(local[i], tmin, tmax, segs);
         for (const auto& s : segs) tagged.push_back({s.t0, s.t1, s.sigma_major, int(i)});
     }
     if (tagged.empty()) return false;
@@ -68,16 +69,55 @@ bool collect_tagged(const std::vector<const Medium*>& media, const Ray& ray, flo
     return true;
 }
 
+
+thread_local Ray tl_local[64];
+
 } // namespace
 
-MediumSet::MediumSet(std::vector<const Medium*> media) : media_(std::move(media)) {
+MediumSet::MediumSet(std::vector<const Medium*> media, std::vector<Motion> motion)
+    : media_(std::move(media)), motion_(std::move(motion)) {
     if (media_.size() > 64) throw std::invalid_argument("at most 64 media are supported");
-    for (const Medium* m : media_) {
-        bounds_.push_back(m->world_bounds());
+    motion_.resize(media_.size());
+    for (size_t i = 0; i < media_.size(); ++i) {
+        const Medium* m = media_[i];
+        Bounds3 b = m->world_bounds();
+        if (motion_[i].moves()) {
+            // Each corner at any time is a convex combination of its images at the steps.
+            moving_ |= uint64_t(1) << i;
+            Bounds3 all;
+            for (const Mat4& s : motion_[i].steps)
+                for (int c = 0; c < 8; ++c)
+                    all.extend(Motion::point(s, Vec3(c & 1 ? b.hi.x : b.lo.x,
+                                                     c & 2 ? b.hi.y : b.lo.y,
+                                                     c & 4 ? b.hi.z : b.lo.z)));
+            b = all;
+        }
+        bounds_.push_back(b);
         chromatic_ = chromatic_ || m->chromatic();
         emissive_ = emissive_ || m->emissive;
     }
 }
+
+Ray MediumSet::local_ray(int m, const Ray& ray) const {
+    if (!(moving_ >> m & 1)) return ray;
+    const Mat4 inv = Motion::inverse(motion_[size_t(m)].at(ray.time));
+    return {Motion::point(inv, ray.o), Motion::vector(inv, ray.d), ray.time};
+}
+
+Rgb MediumSet::albedo_at(int m, const Ray& ray, float t) const {
+    return media_[size_t(m)]->albedo_at(local_ray(m, ray).at(t), ray.time);
+}
+
+namespace {
+// The ray in every active medium's frame, in a per-thread array indexed by medium.
+const Ray* local_rays(const MediumSet& set, const Ray& ray, uint64_t active) {
+    for (uint64_t a = active; a; a &= a - 1) {
+        const int m = __builtin_ctzll(a);
+        tl_local[m] = set.local_ray(m, ray);
+    }
+    return tl_local;
+}
+} // namespace
 
 uint64_t MediumSet::overlapping(const Ray& ray, float tmax) const {
     uint64_t mask = 0;
@@ -100,11 +140,12 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
         // One medium: track lazily along its majorants, stopping at the first real collision.
         const int m = __builtin_ctzll(active);
         const Medium& med = *media_[m];
+        const Ray local = local_ray(m, ray);
         FreeFlight flight(rng);
         MajorantLambda track([&](const MajorantSegment& s) {
             return flight.walk(s.t0, s.t1, s.sigma_major, rng, [&](float t) {
                 ++stats.density_lookups;
-                if (rng.uniform() * s.sigma_major < med.sigma_t(ray.at(t))) {
+                if (rng.uniform() * s.sigma_major < med.sigma_t(local.at(t), ray.time)) {
                     ev.collided = true;
                     ev.t = t;
                     ev.medium = m;
@@ -113,14 +154,15 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
                 return true;
             });
         });
-        med.march(ray, tmin, tmax, track);
+        med.march(local, tmin, tmax, track);
         return ev;
     }
     // Several media: split the ray at every segment end; within each piece the combined
     // majorant is the sum of the segments covering it.
     auto& tagged = tl_tagged;
     auto& breaks = tl_breaks;
-    if (!collect_tagged(media_, ray, tmin, tmax, active, tagged, breaks)) return ev;
+    const Ray* local = local_rays(*this, ray, active);
+    if (!collect_tagged(media_, local, tmin, tmax, active, tagged, breaks)) return ev;
     FreeFlight flight(rng);
     for (size_t b = 0; b + 1 < breaks.size(); ++b) {
         const float a = breaks[b], e = breaks[b + 1];
@@ -130,12 +172,11 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
             if (s.t0 <= mid && mid < s.t1) major += s.sigma_major;
         if (major <= 0) continue;
         const bool more = flight.walk(a, e, major, rng, [&](float t) {
-            const Vec3 p = ray.at(t);
             float u = rng.uniform() * major;
             for (const auto& s : tagged) {
                 if (!(s.t0 <= mid && mid < s.t1)) continue;
                 ++stats.density_lookups;
-                const float st = media_[s.medium]->sigma_t(p);
+                const float st = media_[s.medium]->sigma_t(local[s.medium].at(t), ray.time);
                 if (u < st) {
                     ev.collided = true;
                     ev.t = t;
@@ -157,7 +198,8 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
     MediumEvent ev;
     auto& tagged = tl_tagged;
     auto& breaks = tl_breaks;
-    if (!collect_tagged(media_, ray, tmin, tmax, active, tagged, breaks)) return ev;
+    const Ray* local = local_rays(*this, ray, active);
+    if (!collect_tagged(media_, local, tmin, tmax, active, tagged, breaks)) return ev;
 
     // Free flights sample the hero channel's combined majorant; every other channel's
     // measurement and pdf change by the same factor (tracking.h), accumulated in `factor`.
@@ -181,7 +223,6 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
         const bool more = major[h] <= 0 || flight.walk(a, e, major[h], rng, [&](float t) {
             flight_factor(major, t - t_prev);
             t_prev = t;
-            const Vec3 p = ray.at(t);
             if (emission) {
                 // The tentative collision, of density major[c] under hero c, also samples the
                 // emission at p.
@@ -189,7 +230,7 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
                 for (const auto& s : tagged) {
                     const Medium& med = *media_[s.medium];
                     if (!med.emissive || !(s.t0 <= mid && mid < s.t1)) continue;
-                    const Rgb le = med.emission_at(p);
+                    const Rgb le = med.emission_at(local[s.medium].at(t), ray.time);
                     if (!is_black(le) && m > 0)
                         emission->add(s.medium, factor * le / (major[h] * m));
                 }
@@ -200,7 +241,7 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
                 if (!(s.t0 <= mid && mid < s.t1)) continue;
                 ++stats.density_lookups;
                 const Medium& med = *media_[s.medium];
-                const Rgb st = med.chroma * med.sigma_t(p);
+                const Rgb st = med.chroma * med.sigma_t(local[s.medium].at(t), ray.time);
                 if (u < st[h]) {
                     ev.collided = true;
                     ev.t = t;
@@ -221,11 +262,12 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
     return ev;
 }
 
-Rgb MediumSet::transmittance(int m, const Ray& ray, float tmax, Pcg32& rng,
+Rgb MediumSet::transmittance(int m, const Ray& world_ray, float tmax, Pcg32& rng,
                              TrackingStats& stats) const {
     float t0 = 0, t1 = tmax;
-    if (!bounds_[m].intersect(ray, t0, t1)) return Rgb(1.0f);
+    if (!bounds_[m].intersect(world_ray, t0, t1)) return Rgb(1.0f);
     const Medium& med = *media_[m];
+    const Ray ray = local_ray(m, world_ray);
     if (med.homogeneous()) {
         double tau = 0;
         MajorantLambda sum([&](const MajorantSegment& s) {
@@ -245,7 +287,7 @@ Rgb MediumSet::transmittance(int m, const Ray& ray, float tmax, Pcg32& rng,
     MajorantLambda ratio([&](const MajorantSegment& s) {
         return flight.walk(s.t0, s.t1, s.sigma_major, rng, [&](float t) {
             ++stats.density_lookups;
-            tr *= Rgb(1.0f) - med.chroma * (med.sigma_t(ray.at(t)) / s.sigma_major);
+            tr *= Rgb(1.0f) - med.chroma * (med.sigma_t(ray.at(t), ray.time) / s.sigma_major);
             // Russian roulette on faint estimates keeps the cost bounded; unbiased.
             if (max_component(tr) < 0.1f) {
                 if (rng.uniform() < 0.5f) {

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/math/motion.h"
 #include "core/media/medium.h"
 #include "core/sampling/rng.h"
 
@@ -45,8 +46,10 @@ struct EmissionGather {
 
 class MediumSet {
 public:
-    // Media are owned by the scene; the set only indexes them.
-    explicit MediumSet(std::vector<const Medium*> media);
+    // Media are owned by the scene; the set only indexes them. `motion` (empty, or one per
+    // medium) moves media within the shutter: the set looks them up where they were at the
+    // ray's time, by taking the ray into the medium as built for the frame.
+    explicit MediumSet(std::vector<const Medium*> media, std::vector<Motion> motion = {});
     size_t size() const { return media_.size(); }
     const Medium& medium(int i) const { return *media_[i]; }
 
@@ -70,13 +73,21 @@ public:
     // Bit mask of the media whose bounds the segment touches.
     uint64_t overlapping(const Ray& ray, float tmax) const;
 
+    // Medium m's scattering albedo at the point at distance t along the ray.
+    Rgb albedo_at(int m, const Ray& ray, float t) const;
+    // The ray in medium m's frame as built for the frame (same t, same points): itself unless
+    // the medium moves.
+    Ray local_ray(int m, const Ray& ray) const;
+
 private:
     MediumEvent track_general(const Ray& ray, float tmin, float tmax, uint64_t active, Pcg32& rng,
                               TrackingStats& stats, SpectralTrack* spectral,
                               EmissionGather* emission) const;
 
     std::vector<const Medium*> media_;
-    std::vector<Bounds3> bounds_;
+    std::vector<Motion> motion_;
+    uint64_t moving_ = 0;
+    std::vector<Bounds3> bounds_; // world bounds over the whole shutter
     bool chromatic_ = false, emissive_ = false;
 };
 

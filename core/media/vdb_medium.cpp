@@ -98,8 +98,27 @@ struct VdbMedium::Impl {
         Transform world_to_index;
     };
     std::optional<Scalar> emission, temperature;
-    std::optional<Vector> color;
+    std::optional<Vector> color, velocity;
     VdbExtraGrids extra;
+    // Velocity blur: the scene's object -> world map (velocities are in the file's world units)
+    // and the longest displacement any lookup can see over the shutter, in density voxels.
+    Transform object_to_world;
+    float max_shift_voxels = 0;
+    bool blurred() const { return velocity.has_value() && max_shift_voxels > 0; }
+    // The point whose grids a lookup at p and shutter position `time` reads: p advected back by
+    // the velocity there over the sample's time offset from the frame.
+    Vec3 advected(const Vec3& p, float time) const {
+        if (!blurred()) return p;
+        const float seconds = extra.shutter.frame_offset(time) / extra.fps;
+        if (seconds == 0) return p;
+        const Vec3 q = velocity->world_to_index.point(p);
+        const auto acc = velocity->grid->getConstUnsafeAccessor();
+        const openvdb::Vec3s v =
+            openvdb::tools::BoxSampler::sample(acc, openvdb::Vec3R(q.x, q.y, q.z));
+        return p - object_to_world.vector(Vec3(v.x(), v.y(), v.z())) *
+                       (extra.velocity_scale * seconds);
+    }
+    void measure_velocity();
     // Where the medium emits, tracking needs tentative collisions even with no density: the
     // majorant there is at least this (one per majorant cell on average), in world units.
     float emission_floor = 0;
@@ -178,6 +197,14 @@ void VdbMedium::Impl::build_majorants() {
         }
     }
     if (bb.empty()) return;
+    // Velocity blur reads density up to max_shift_voxels away: every cell's majorant covers the
+    // cells that far around it, and the grid grows by as much on every side.
+    const int shift_cells =
+        blurred() ? int(std::ceil(double(max_shift_voxels) / double(kBlock))) : 0;
+    if (shift_cells > (1 << 20))
+        throw std::runtime_error("the velocity grid moves density further than 2^22 voxels within "
+                                 "the shutter (a damaged file or a wrong velocity_scale?)");
+    if (shift_cells > 0) bb.expand(shift_cells * kBlock);
     // Coordinates near the int range (a damaged file) would overflow the arithmetic below.
     constexpr int kMaxCoord = 1 << 28;
     for (int a = 0; a < 3; ++a)
@@ -210,10 +237,16 @@ void VdbMedium::Impl::build_majorants() {
     // Trilinear interpolation at x reads the voxels floor(x) and floor(x) + 1 on each axis, so a
     // point in cell c (voxels [4c, 4c + 4) along an axis) reads voxels 4c ... 4c + 4: voxel v
     // bounds cells (v - 1) >> 2 ... v >> 2. Every stored voxel counts, active or not.
+    // Sparse bricks take the velocity dilation here, voxel by voxel; the dense grid is dilated
+    // after, axis by axis, which costs far less.
+    const int raise_pad = sparse ? shift_cells : 0;
     auto raise = [&](const openvdb::Coord& a, const openvdb::Coord& b, float val) {
-        for (int z = (a.z() - 1) >> kBlockLog2; z <= b.z() >> kBlockLog2; ++z)
-            for (int y = (a.y() - 1) >> kBlockLog2; y <= b.y() >> kBlockLog2; ++y)
-                for (int x = (a.x() - 1) >> kBlockLog2; x <= b.x() >> kBlockLog2; ++x)
+        for (int z = ((a.z() - 1) >> kBlockLog2) - raise_pad;
+             z <= (b.z() >> kBlockLog2) + raise_pad; ++z)
+            for (int y = ((a.y() - 1) >> kBlockLog2) - raise_pad;
+                 y <= (b.y() >> kBlockLog2) + raise_pad; ++y)
+                for (int x = ((a.x() - 1) >> kBlockLog2) - raise_pad;
+                     x <= (b.x() >> kBlockLog2) + raise_pad; ++x)
                     if (float* r = raw_at({x, y, z})) *r = std::max(*r, val);
     };
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
@@ -225,6 +258,31 @@ void VdbMedium::Impl::build_majorants() {
         openvdb::CoordBBox tb;
         it.getBoundingBox(tb);
         raise(tb.min(), tb.max(), *it);
+    }
+    if (!sparse && shift_cells > 0) {
+        // Running maximum over 2 shift_cells + 1 cells along each axis in turn: a box dilation.
+        std::vector<float> line, out;
+        for (int a = 0; a < 3; ++a) {
+            const int b = (a + 1) % 3, c = (a + 2) % 3;
+            const size_t stride[3] = {1, size_t(dims[0]), size_t(dims[0]) * dims[1]};
+            line.resize(size_t(dims[a]));
+            out.resize(size_t(dims[a]));
+            for (int j = 0; j < dims[b]; ++j)
+                for (int k = 0; k < dims[c]; ++k) {
+                    float* base = &cell_max[size_t(j) * stride[b] + size_t(k) * stride[c]];
+                    for (int i = 0; i < dims[a]; ++i) line[size_t(i)] = base[size_t(i) * stride[a]];
+                    // A monotone deque would be O(n); the radius is a few cells, so this is
+                    // as fast in practice and obviously right.
+                    for (int i = 0; i < dims[a]; ++i) {
+                        float m = 0;
+                        for (int d = std::max(0, i - shift_cells);
+                             d <= std::min(dims[a] - 1, i + shift_cells); ++d)
+                            m = std::max(m, line[size_t(d)]);
+                        out[size_t(i)] = m;
+                    }
+                    for (int i = 0; i < dims[a]; ++i) base[size_t(i) * stride[a]] = out[size_t(i)];
+                }
+        }
     }
     for (float* m : {cell_max.data(), brick_cells.data()}) {
         const size_t n = m == cell_max.data() ? cell_max.size() : brick_cells.size();
@@ -238,10 +296,14 @@ void VdbMedium::Impl::build_majorants() {
         // units along the grid's x axis.
         const float block = length(index_to_world.vector(Vec3(float(kBlock), 0, 0)));
         emission_floor = 1 / std::max(block, 1e-12f);
+        const int g = shift_cells; // glowing voxels move with the velocity too
         for (const openvdb::Coord& k : glowing)
-            for (int z = (k.z() - 1) >> kBlockLog2; z <= (k.z() + 1) >> kBlockLog2; ++z)
-                for (int y = (k.y() - 1) >> kBlockLog2; y <= (k.y() + 1) >> kBlockLog2; ++y)
-                    for (int x = (k.x() - 1) >> kBlockLog2; x <= (k.x() + 1) >> kBlockLog2; ++x) {
+            for (int z = ((k.z() - 1) >> kBlockLog2) - g; z <= ((k.z() + 1) >> kBlockLog2) + g;
+                 ++z)
+                for (int y = ((k.y() - 1) >> kBlockLog2) - g;
+                     y <= ((k.y() + 1) >> kBlockLog2) + g; ++y)
+                    for (int x = ((k.x() - 1) >> kBlockLog2) - g;
+                         x <= ((k.x() + 1) >> kBlockLog2) + g; ++x) {
                         const openvdb::Coord c = openvdb::Coord(x, y, z) - block_lo;
                         if (c.x() < 0 || c.y() < 0 || c.z() < 0 || c.x() >= dims[0] ||
                             c.y() >= dims[1] || c.z() >= dims[2])
@@ -281,7 +343,8 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
             return file.readGrid(name);
         };
         base = read(grid_name);
-        for (const std::string* n : {&extra.emission, &extra.temperature, &extra.color})
+        for (const std::string* n :
+             {&extra.emission, &extra.temperature, &extra.color, &extra.velocity})
             if (!n->empty()) more.push_back({*n, read(*n)});
         file.close();
     } catch (const openvdb::Exception& e) {
@@ -306,9 +369,12 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
     for (auto& [name, g] : more) {
         check(*g, name);
         const Transform to_index = index_to_world_of(*g, object_to_world).inverse();
+        if (name == extra.velocity) {
+            impl_->velocity = Impl::Vector{as_vector_grid(g, path, name), to_index};
+        }
         if (name == extra.color) {
             impl_->color = Impl::Vector{as_vector_grid(g, path, name), to_index};
-        } else {
+        } else if (name != extra.velocity) {
             auto f = as_float_grid(g, path, name);
             auto& slot = name == extra.emission ? impl_->emission : impl_->temperature;
             slot = Impl::Scalar{f, to_index};
@@ -322,6 +388,8 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
         }
     }
     emissive = impl_->emission.has_value() || impl_->temperature.has_value();
+    impl_->object_to_world = object_to_world;
+    if (impl_->velocity) impl_->measure_velocity();
     try {
         impl_->build_majorants();
     } catch (const std::runtime_error& e) {
@@ -338,6 +406,29 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
 }
 
 VdbMedium::~VdbMedium() = default;
+
+void VdbMedium::Impl::measure_velocity() {
+    // The fastest value any interpolation can return is the fastest stored one (trilinear
+    // weights are a convex combination), in scene units per second.
+    float vmax = 0;
+    for (auto v = velocity->grid->tree().cbeginValueAll(); v; ++v) {
+        const openvdb::Vec3s x = *v;
+        const float s = length(object_to_world.vector(Vec3(x.x(), x.y(), x.z())));
+        if (!std::isfinite(s))
+            throw std::runtime_error("velocity grid '" + extra.velocity +
+                                     "' holds a non-finite value");
+        vmax = std::max(vmax, s);
+    }
+    const float seconds =
+        std::max(std::fabs(extra.shutter.open), std::fabs(extra.shutter.close)) / extra.fps;
+    const float world = vmax * extra.velocity_scale * seconds;
+    // Longest image of a unit world vector in density voxels: bounded by the Frobenius norm of
+    // world -> index's linear part.
+    float frob = 0;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) frob += world_to_index.matrix()(r, c) * world_to_index.matrix()(r, c);
+    max_shift_voxels = world * std::sqrt(frob);
+}
 
 namespace {
 
@@ -455,8 +546,8 @@ struct CachedAccessor {
 thread_local CachedAccessor tl_accessor;
 } // namespace
 
-float VdbMedium::sigma_t(const Vec3& p) const {
-    const Vec3 q = impl_->world_to_index.point(p);
+float VdbMedium::sigma_t(const Vec3& p_now, float time) const {
+    const Vec3 q = impl_->world_to_index.point(impl_->advected(p_now, time));
     CachedAccessor& c = tl_accessor;
     if (c.serial != impl_->serial) {
         c.acc.emplace(impl_->grid->getConstUnsafeAccessor());
@@ -474,21 +565,23 @@ float sample_scalar(const openvdb::FloatGrid& g, const Transform& to_index, cons
 }
 } // namespace
 
-Rgb VdbMedium::albedo_at(const Vec3& p) const {
+Rgb VdbMedium::albedo_at(const Vec3& p_now, float time) const {
     if (!impl_->color) return albedo;
+    const Vec3 p = impl_->advected(p_now, time);
     const Impl::Vector& c = *impl_->color;
     const Vec3 q = c.world_to_index.point(p);
     const auto acc = c.grid->getConstUnsafeAccessor();
     const openvdb::Vec3s v = openvdb::tools::BoxSampler::sample(acc, openvdb::Vec3R(q.x, q.y, q.z));
     Rgb col(v.x(), v.y(), v.z());
     if (impl_->extra.color_premultiplied) {
-        const float d = impl_->scale > 0 ? sigma_t(p) / impl_->scale : 0;
+        const float d = impl_->scale > 0 ? sigma_t(p_now, time) / impl_->scale : 0;
         col = d > 1e-6f ? col / d : Rgb(0.0f);
     }
     return albedo * min(max(col, Rgb(0.0f)), Rgb(1.0f));
 }
 
-Rgb VdbMedium::emission_at(const Vec3& p) const {
+Rgb VdbMedium::emission_at(const Vec3& p_now, float time) const {
+    const Vec3 p = impl_->advected(p_now, time);
     Rgb le(0.0f);
     const VdbExtraGrids& x = impl_->extra;
     if (impl_->emission) {

@@ -3,6 +3,7 @@
 #include <memory>
 #include <string>
 
+#include "core/math/motion.h"
 #include "core/math/transform.h"
 #include "core/media/medium.h"
 
@@ -19,6 +20,13 @@ struct VdbExtraGrids {
     Rgb blackbody_tint{1.0f};
     std::string color;                // vec3: scattering albedo, times the medium's albedo
     bool color_premultiplied = false; // stored as colour * density (mantaflow): divided back
+    // Eulerian motion blur (docs/scene-format.md, "Motion blur"): every grid is read at the
+    // point advected back by the sample's time, p - v(p) * velocity_scale * seconds, where v is
+    // this vec3 grid in the file's own world units per second and seconds = frame offset / fps.
+    std::string velocity;
+    float velocity_scale = 1;
+    Shutter shutter; // frames relative to the frame
+    float fps = 24;
 };
 
 class VdbMedium final : public Medium {
@@ -27,11 +35,11 @@ public:
     // a float grid, non-linear transform, non-zero background).
     VdbMedium(const std::string& path, const std::string& grid_name, float density_scale,
               const Transform& object_to_world, const VdbExtraGrids& extra = {});
-    Rgb albedo_at(const Vec3& p) const override;
-    Rgb emission_at(const Vec3& p) const override;
+    Rgb albedo_at(const Vec3& p, float time) const override;
+    Rgb emission_at(const Vec3& p, float time) const override;
     ~VdbMedium() override;
     void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const override;
-    float sigma_t(const Vec3& p) const override;
+    float sigma_t(const Vec3& p, float time) const override;
     bool homogeneous() const override { return false; }
     Bounds3 world_bounds() const override;
     // Majorants in bricks where voxels are, whatever the bounding box (tests: the sparse store

@@ -48,8 +48,11 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
                 Sampler sampler({scene.settings.seed, task.frame, x, y, uint32_t(s)});
                 const Vec2 off = filter.sample(sampler.get2d());
                 const Vec2 lens = sampler.get2d();
+                // The shutter position is drawn only when the shutter is open: an instant renders
+                // exactly what it rendered before shutters existed.
+                const float time = scene.settings.shutter.is_open() ? sampler.time1d() : 0.0f;
                 const Ray ray = scene.camera.generate_ray(float(x) + 0.5f + off.x,
-                                                          float(y) + 0.5f + off.y, lens);
+                                                          float(y) + 0.5f + off.y, lens, time);
                 contributions.clear();
                 const PathResult r = tracer.trace(ray, sampler, stats, contributions);
                 ++stats.samples;

@@ -60,6 +60,12 @@ float Sampler::get1d() {
     return to_unit(reverse_bits(laine_karras(i, uint32_t(h >> 32))));
 }
 
+float Sampler::time1d() const {
+    const uint64_t h = hash_combine(pixel_hash_, 0x7d1e5a3bc9f0e1ull);
+    const uint32_t i = owen_scramble(index_, uint32_t(h));
+    return to_unit(reverse_bits(laine_karras(i, uint32_t(h >> 32))));
+}
+
 Vec2 Sampler::get2d() {
     if (dimension_ >= kSobolDimensions) return {rng_.uniform(), rng_.uniform()};
     const uint64_t h = hash_combine(pixel_hash_, dimension_++);

@@ -28,6 +28,10 @@ public:
     explicit Sampler(const SampleKey& key);
     float get1d();
     Vec2 get2d();
+    // The camera path's shutter position: stratified over the pixel's samples (an Owen-scrambled
+    // van der Corput point of its own) and outside the numbered dimensions, so a scene that does
+    // not move renders the same numbers with or without a shutter.
+    float time1d() const;
     Pcg32& rng() { return rng_; }
 
 private:

@@ -46,9 +46,9 @@ void Scene::finalize() {
             coverage = coverages.back().get();
         }
         if (o.is_sphere)
-            accel->add_sphere(o.sphere, int(i), o.caster, coverage);
+            accel->add_sphere(o.sphere, int(i), o.caster, coverage, &o.motion);
         else
-            accel->add_mesh(*o.mesh, int(i), o.caster, coverage);
+            accel->add_mesh(*o.mesh, int(i), o.caster, coverage, &o.motion);
         const Material& m = materials[o.material];
         // A textured emission is gathered by paths only (a light's sampling would need the
         // texture's distribution over the surface).
@@ -81,8 +81,12 @@ void Scene::finalize() {
         medium_catcher[m] = objects[medium_object[m]].catcher;
     }
     std::vector<const Medium*> ms;
-    for (const auto& m : media) ms.push_back(m.get());
-    medium_set = std::make_unique<MediumSet>(std::move(ms));
+    std::vector<Motion> motion;
+    for (size_t m = 0; m < media.size(); ++m) {
+        ms.push_back(media[m].get());
+        motion.push_back(objects[medium_object[m]].motion);
+    }
+    medium_set = std::make_unique<MediumSet>(std::move(ms), std::move(motion));
     environment = -1;
     for (size_t i = 0; i < lights.size(); ++i)
         if (lights[i].is_environment()) environment = int(i);

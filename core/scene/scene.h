@@ -11,6 +11,7 @@
 #include "core/film/layer_layout.h"
 #include "core/geometry/accel.h"
 #include "core/lights/light.h"
+#include "core/math/motion.h"
 #include "core/materials/material.h"
 #include "core/media/medium.h"
 #include "core/media/tracking.h"
@@ -25,6 +26,9 @@ namespace umbra {
 enum class DirectLighting { Mis, LightOnly, BsdfOnly };
 
 struct RenderSettings {
+    Shutter shutter;      // render.shutter, frames relative to the frame
+    int motion_steps = 2; // times over the shutter at which motion is sampled
+    float fps = 24;       // frames per second: velocity grids are per second
     int spp = 16;
     int max_depth = 8; // scattering events (surface or medium), not null collisions
     int rr_depth = 3;  // Russian roulette starts after this many events
@@ -66,6 +70,8 @@ struct SceneObject {
     // False: camera rays pass through the surface (it still lights, reflects and shadows), as
     // Blender's lights are invisible to the camera.
     bool visible_to_camera = true;
+    // Motion within the shutter (core/math/motion.h): surfaces and media alike.
+    Motion motion;
 };
 
 struct Scene {

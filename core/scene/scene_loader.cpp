@@ -77,6 +77,17 @@ private:
 
     void read_render(const JsonNode& n);
     void read_camera(const JsonNode& n);
+    CameraPose read_camera_pose(const JsonNode& n);
+    // Motion blur: the document resolved at each motion step's time (empty with the shutter
+    // closed). Only transforms, the camera and lights' placement are read from them; everything
+    // else keeps the frame's value (docs/scene-format.md, "Motion blur").
+    std::vector<json> step_docs_;
+    // The same JSON value in step k's document, by the path of `n` in the frame's.
+    JsonNode at_step(size_t k, const std::string& section, size_t index) const {
+        const json& v = step_docs_[k].at(section).at(index);
+        return JsonNode(v, section + "[" + std::to_string(index) + "]", name_);
+    }
+    size_t object_index_ = 0, light_index_ = 0;
     Material read_material(const JsonNode& n, std::vector<TextureBinding>* textures);
     int add_material(const Material& m, std::vector<TextureBinding> textures);
     int material_ref(const JsonNode& n);
@@ -150,7 +161,7 @@ Transform Loader::read_transform(const JsonNode& n) {
 
 void Loader::read_render(const JsonNode& n) {
     n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop", "frames",
-             "direct_lighting", "texture_cache_mb"});
+             "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps"});
     RenderSettings& s = scene_->settings;
     Camera& c = scene_->camera;
     if (auto r = n.get("resolution")) {
@@ -159,6 +170,15 @@ void Loader::read_render(const JsonNode& n) {
         c.height = (*r)[1].integer(1, 16384);
     }
     s.spp = n.integer_or("spp", s.spp, 1, 1 << 20);
+    if (auto sh = n.get("shutter")) {
+        if (!sh->is_array() || sh->size() != 2)
+            sh->fail("expected [open, close] in frames relative to the frame, e.g. [-0.25, 0.25]");
+        s.shutter.open = float((*sh)[0].number(-100, 100));
+        s.shutter.close = float((*sh)[1].number(-100, 100));
+        if (s.shutter.close < s.shutter.open) sh->fail("the shutter closes before it opens");
+    }
+    s.motion_steps = n.integer_or("motion_steps", s.motion_steps, 2, 64);
+    s.fps = float(n.number_or("fps", s.fps, 1e-3, 1e6));
     s.texture_cache_mb = n.number_or("texture_cache_mb", s.texture_cache_mb, 16, 1 << 20);
     s.max_depth = n.integer_or("max_depth", s.max_depth, 1, 1024);
     s.rr_depth = n.integer_or("rr_depth", s.rr_depth, 1, 1024);
@@ -202,8 +222,29 @@ void Loader::read_render(const JsonNode& n) {
 }
 
 void Loader::read_camera(const JsonNode& n) {
-    n.allow({"type", "eye", "target", "up", "transform", "fov", "lens_radius", "focus_distance"});
+    const CameraPose pose = read_camera_pose(n);
     Camera& c = scene_->camera;
+    c.camera_to_world = pose.camera_to_world;
+    c.fov_y_degrees = pose.fov_y_degrees;
+    c.lens_radius = pose.lens_radius;
+    c.focus_distance = pose.focus_distance;
+    c.motion.clear();
+    bool moves = false;
+    std::vector<CameraPose> steps;
+    for (size_t k = 0; k < step_docs_.size(); ++k) {
+        const JsonNode sn(step_docs_[k].at("camera"), "camera", name_);
+        steps.push_back(read_camera_pose(sn));
+        const CameraPose& s = steps.back();
+        moves = moves || s.camera_to_world.matrix().m != pose.camera_to_world.matrix().m ||
+                s.fov_y_degrees != pose.fov_y_degrees || s.lens_radius != pose.lens_radius ||
+                s.focus_distance != pose.focus_distance;
+    }
+    if (moves) c.motion = std::move(steps);
+}
+
+CameraPose Loader::read_camera_pose(const JsonNode& n) {
+    n.allow({"type", "eye", "target", "up", "transform", "fov", "lens_radius", "focus_distance"});
+    CameraPose c;
     if (n.has("type") && n.at("type").string() != "perspective")
         n.at("type").fail("unknown camera type '" + n.at("type").string() +
                           "'; allowed: perspective");
@@ -222,6 +263,7 @@ void Loader::read_camera(const JsonNode& n) {
     c.fov_y_degrees = float(n.number_or("fov", 40, 0.01, 179.9));
     c.lens_radius = float(n.number_or("lens_radius", 0, 0, 1e6));
     c.focus_distance = float(n.number_or("focus_distance", 1, 1e-6, 1e9));
+    return c;
 }
 
 Material Loader::read_material(const JsonNode& n, std::vector<TextureBinding>* tex) {
@@ -478,6 +520,23 @@ void Loader::read_object(const JsonNode& n) {
     o.name = n.at("name").string();
     claim_name(n.at("name"), o.name);
     const Transform xf = n.has("transform") ? read_transform(n.at("transform")) : Transform();
+    if (!step_docs_.empty()) {
+        std::vector<Transform> steps;
+        for (size_t k = 0; k < step_docs_.size(); ++k) {
+            const JsonNode sn = at_step(k, "objects", object_index_);
+            steps.push_back(sn.has("transform") ? read_transform(sn.at("transform"))
+                                                : Transform());
+        }
+        o.motion = Motion::relative(steps, xf);
+        for (size_t k = 0; k < steps.size() && o.motion.moves(); ++k) {
+            float unused;
+            const bool sphere = n.has("shape") && n.at("shape").has("type") &&
+                                n.at("shape").at("type").raw() == "sphere";
+            if (sphere && !steps[k].is_similarity(&unused))
+                n.at("transform")
+                    .fail("a sphere's transform must not scale non-uniformly at any motion step");
+        }
+    }
     if (n.has("shape") == n.has("medium"))
         n.fail("an object has exactly one of 'shape' or 'medium'");
 
@@ -518,6 +577,11 @@ void Loader::read_object(const JsonNode& n) {
             sh->at("type").fail("unknown shape type '" + type +
                                 "'; allowed: quad, box, sphere, mesh");
         }
+        if (o.motion.moves() && !is_black(scene_->materials[o.material].emission))
+            // Light sampling would need the emitter's area and triangles at every time.
+            n.at("transform")
+                .fail("an emissive object cannot move within the shutter (its light is sampled "
+                      "where it stands); keep its transform still over render.shutter");
         if (o.mesh) o.mesh->transform(xf);
         const auto& tex = scene_->material_textures[size_t(o.material)];
         if (o.mesh && !o.mesh->has_uvs() && !tex.empty() && !options_.layout_only)
@@ -567,7 +631,7 @@ void Loader::read_object(const JsonNode& n) {
             m.allow({"type", "file", "grid", "density_scale", "sigma_a", "sigma_s", "albedo", "g",
                      "emission_grid", "emission_scale", "temperature_grid", "temperature_scale",
                      "temperature_offset", "blackbody_intensity", "blackbody_tint", "color_grid",
-                     "color_premultiplied"});
+                     "color_premultiplied", "velocity_grid", "velocity_scale"});
             Rgb chroma(1.0f), albedo(1.0f);
             const float scale = read_extinction(m, "density_scale", &chroma, &albedo);
             VdbExtraGrids extra;
@@ -589,6 +653,12 @@ void Loader::read_object(const JsonNode& n) {
                     m.at(k).fail(std::string(k) + " goes with temperature_grid");
             if (m.has("color_premultiplied") && extra.color.empty())
                 m.at("color_premultiplied").fail("color_premultiplied goes with color_grid");
+            extra.velocity = m.string_or("velocity_grid", "");
+            extra.velocity_scale = float(m.number_or("velocity_scale", 1, 0, 1e6));
+            if (m.has("velocity_scale") && extra.velocity.empty())
+                m.at("velocity_scale").fail("velocity_scale goes with velocity_grid");
+            extra.shutter = scene_->settings.shutter;
+            extra.fps = scene_->settings.fps;
             const std::string file = resolve(m.at("file"));
             try {
                 if (options_.layout_only)
@@ -612,6 +682,7 @@ void Loader::read_object(const JsonNode& n) {
         scene_->medium_object.push_back(int(scene_->objects.size()));
     }
     scene_->objects.push_back(std::move(o));
+    ++object_index_;
 }
 
 void Loader::read_light(const JsonNode& n) {
@@ -693,6 +764,32 @@ void Loader::read_light(const JsonNode& n) {
                           "'; allowed: point, spot, directional, environment (area lights are "
                           "objects with an emission material)");
     }
+    if (!step_docs_.empty() && l.is_delta()) {
+        // Placement at each motion step; a light that stays put keeps no motion.
+        bool moves = false;
+        for (size_t k = 0; k < step_docs_.size(); ++k) {
+            const JsonNode sn = at_step(k, "lights", light_index_);
+            Vec3 pos = l.position, dir = l.direction;
+            if (l.type != LightType::Directional) pos = sn.at("position").vec3();
+            if (l.type == LightType::Spot) {
+                const Vec3 to = sn.at("target").vec3() - pos;
+                if (length(to) == 0) sn.at("target").fail("target coincides with position");
+                dir = normalize(to);
+            } else if (l.type == LightType::Directional) {
+                const Vec3 d = sn.at("direction").vec3();
+                if (length(d) == 0) sn.at("direction").fail("direction must be non-zero");
+                dir = normalize(d);
+            }
+            l.motion_position.push_back(pos);
+            l.motion_direction.push_back(dir);
+            auto same = [](const Vec3& a, const Vec3& b) {
+                return a.x == b.x && a.y == b.y && a.z == b.z;
+            };
+            moves = moves || !same(pos, l.position) || !same(dir, l.direction);
+        }
+        if (!moves) l.motion_position.clear(), l.motion_direction.clear();
+    }
+    ++light_index_;
     scene_->lights.push_back(std::move(l));
 }
 
@@ -853,6 +950,20 @@ std::unique_ptr<Scene> Loader::load(const json& source) {
     scene_->frame = frame_;
     scene_->frames = range;
     const json doc = resolve_keyframes(source, frame_, name_);
+    {
+        // The shutter is read first: with it open, the document is also resolved at each motion
+        // step's time, for what moves (read_camera, read_object, read_light).
+        const JsonNode root(doc, "", name_);
+        if (root.is_object() && root.has("render")) read_render(root.at("render"));
+        const RenderSettings& s = scene_->settings;
+        if (s.shutter.is_open())
+            for (int k = 0; k < s.motion_steps; ++k)
+                step_docs_.push_back(resolve_keyframes(
+                    source,
+                    double(frame_) + double(s.shutter.frame_offset(float(k) /
+                                                                   float(s.motion_steps - 1))),
+                    name_));
+    }
     const JsonNode root(doc, "", name_);
     root.expect_object();
     root.allow({"render", "camera", "materials", "objects", "lights", "shadow_layers", "umbra"});

@@ -57,7 +57,7 @@ bool is_keyframed(const json& j) {
     return j.is_object() && j.size() == 1 && j.contains("keyframes");
 }
 
-json resolve_at(const json& j, int frame, const std::string& file, const std::string& path) {
+json resolve_at(const json& j, double frame, const std::string& file, const std::string& path) {
     if (is_keyframed(j)) {
         // Tasks are cut from the first frame's resolution, crop and samples; animating them
         // would make frames disagree with their tasks.
@@ -160,7 +160,7 @@ FrameRange read_frame_range(const json& doc, const std::string& file) {
     return r;
 }
 
-json resolve_keyframes(const json& doc, int frame, const std::string& file) {
+json resolve_keyframes(const json& doc, double frame, const std::string& file) {
     return resolve_at(doc, frame, file, "");
 }
 

@@ -23,10 +23,11 @@ bool has_frame_pattern(const std::string& s);
 FrameRange read_frame_range(const nlohmann::json& doc, const std::string& file);
 
 // Returns `doc` with every keyframed value {"keyframes": [{"frame": F, "value": V}, ...]}
-// replaced by its value at `frame`: linear interpolation of every number between the two
+// replaced by its value at `frame` (which may fall between frames: motion blur asks for the
+// values at its motion steps): linear interpolation of every number between the two
 // surrounding keyframes, held constant before the first and after the last. Keyframe values must
 // have the same structure (keys, array lengths, strings); a SceneError names the JSON path of a
 // mismatch.
-nlohmann::json resolve_keyframes(const nlohmann::json& doc, int frame, const std::string& file);
+nlohmann::json resolve_keyframes(const nlohmann::json& doc, double frame, const std::string& file);
 
 } // namespace umbra

@@ -47,7 +47,7 @@ float MaterialCoverage::alpha_at(const Ray& ray, const SurfaceHit& hit) const {
     if (!has_input(bindings, MaterialInput::Alpha)) return alpha;
     SurfaceHit h = hit;
     h.ng = Vec3(0, 0, 1);
-    const ShadingPoint sp = shading_point(o, h, ray.at(hit.t), 0);
+    const ShadingPoint sp = shading_point(o, h, ray.at(hit.t), 0, ray.time);
     return texture_alpha(bindings, scene_.textures, sp.tex, alpha);
 }
 

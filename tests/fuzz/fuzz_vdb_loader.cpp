@@ -27,8 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         extra.temperature = "temperature";
         extra.color = "color";
         umbra::VdbMedium m(path, "density", 1.0f, umbra::Transform(), extra);
-        (void)m.emission_at(umbra::Vec3(0.5f));
-        (void)m.albedo_at(umbra::Vec3(0.5f));
+        (void)m.emission_at(umbra::Vec3(0.5f), 0.5f);
+        (void)m.albedo_at(umbra::Vec3(0.5f), 0.5f);
     } catch (const std::bad_alloc&) {
     } catch (const std::exception&) {
     }

@@ -129,7 +129,7 @@ TEST(Transmittance, VdbMajorantsBoundDensity) {
             }
             for (int k = 0; k < 8; ++k) {
                 const float t = segs[s].t0 + (segs[s].t1 - segs[s].t0) * rng.uniform();
-                ASSERT_LE(vdb.sigma_t(ray.at(t)), segs[s].sigma_major * (1 + 1e-5f))
+                ASSERT_LE(vdb.sigma_t(ray.at(t), 0), segs[s].sigma_major * (1 + 1e-5f))
                     << "ray " << i << " segment " << s;
                 ++checked;
             }
@@ -141,7 +141,7 @@ TEST(Transmittance, VdbMajorantsBoundDensity) {
             bool inside = false;
             for (const auto& s : segs) inside |= t >= s.t0 && t <= s.t1;
             if (!inside) {
-                ASSERT_EQ(vdb.sigma_t(ray.at(t)), 0.0f);
+                ASSERT_EQ(vdb.sigma_t(ray.at(t), 0), 0.0f);
             }
         }
     }

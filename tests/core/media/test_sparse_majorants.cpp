@@ -55,7 +55,7 @@ TEST(SparseMajorants, TwoVoxelsFarApartLoadSmallAndFastAndBothAreSeen) {
     EXPECT_GT(near.depth, 0);
     EXPECT_GT(both.depth, 1.5 * near.depth) << "the far voxel is not seen";
     EXPECT_LE(both.segments, 4) << "empty bricks between the voxels became segments";
-    EXPECT_GT(m.sigma_t(Vec3(40000.f)), 0.5f);
+    EXPECT_GT(m.sigma_t(Vec3(40000.f), 0), 0.5f);
 }
 
 TEST(SparseMajorants, BricksBoundLikeTheDenseGridOnAnOrdinaryGrid) {

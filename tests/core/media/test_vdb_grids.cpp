@@ -52,10 +52,10 @@ TEST(VdbGrids, FloatHalfAndDoubleGridsLoadAsTheSameMedium) {
     int inside = 0;
     for (float t = 0.05f; t < 1; t += 0.037f) {
         const Vec3 p(t, 0.5f, 1 - 0.8f * t);
-        const float a = mf.sigma_t(p);
+        const float a = mf.sigma_t(p, 0);
         inside += a > 0;
-        EXPECT_FLOAT_EQ(md.sigma_t(p), a) << "double converted exactly at these values";
-        EXPECT_NEAR(mh.sigma_t(p), a, 2e-3f * a + 1e-6f) << "half keeps 11 bits";
+        EXPECT_FLOAT_EQ(md.sigma_t(p, 0), a) << "double converted exactly at these values";
+        EXPECT_NEAR(mh.sigma_t(p, 0), a, 2e-3f * a + 1e-6f) << "half keeps 11 bits";
     }
     EXPECT_GT(inside, 10);
 }
@@ -156,12 +156,12 @@ TEST(VdbGrids, ABlenderStyleGridSetLoadsWithWarningsForGridsThatCannotContribute
     EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
     EXPECT_TRUE(fire.emissive);
     const Vec3 centre(0.5f, 0.5f, 0.5f);
-    const Rgb a = fire.albedo_at(centre);
+    const Rgb a = fire.albedo_at(centre, 0);
     EXPECT_NEAR(a.x, 0.5f, 0.01f) << "divided back by the density";
     EXPECT_NEAR(a.y, 0.25f, 0.01f);
     EXPECT_NEAR(a.z, 1.0f, 0.01f);
     // Flame 1 at the centre times emission_scale 1, plus a blackbody at 1500 K (blue-less red).
-    const Rgb le = fire.emission_at(centre);
+    const Rgb le = fire.emission_at(centre, 0);
     EXPECT_GT(le.x, le.z);
     EXPECT_GT(le.x, 1.0f);
 
