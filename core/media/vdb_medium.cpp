@@ -422,12 +422,23 @@ void VdbMedium::Impl::measure_velocity() {
     const float seconds =
         std::max(std::fabs(extra.shutter.open), std::fabs(extra.shutter.close)) / extra.fps;
     const float world = vmax * extra.velocity_scale * seconds;
-    // Longest image of a unit world vector in density voxels: bounded by the Frobenius norm of
-    // world -> index's linear part.
-    float frob = 0;
+    // Longest image of a unit world vector in density voxels: at most the spectral norm of
+    // world -> index's linear part A, bounded by the smaller of its Frobenius norm and the root
+    // of the largest absolute row sum of A^T A (Gershgorin). Both bounds are safe; the second is
+    // exact for rotations with a uniform scale, the usual grid transform.
+    const Mat4& w2i = world_to_index.matrix();
+    double ata[3][3] = {};
+    double frob = 0;
     for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) frob += world_to_index.matrix()(r, c) * world_to_index.matrix()(r, c);
-    max_shift_voxels = world * std::sqrt(frob);
+        for (int c = 0; c < 3; ++c) {
+            frob += double(w2i(r, c)) * w2i(r, c);
+            for (int k = 0; k < 3; ++k) ata[r][c] += double(w2i(k, r)) * w2i(k, c);
+        }
+    double rows = 0;
+    for (int r = 0; r < 3; ++r)
+        rows = std::max(rows, std::fabs(ata[r][0]) + std::fabs(ata[r][1]) + std::fabs(ata[r][2]));
+    const double norm = std::min(std::sqrt(frob), std::sqrt(rows));
+    max_shift_voxels = float(world * norm);
 }
 
 namespace {

@@ -85,17 +85,19 @@ bool camera_sees_only(const Scene& scene, int x, int y, const std::string& objec
     const int target = scene.find_object(object);
     // The pixel's samples come from camera rays anywhere in the filter's support around it.
     const float radius = scene.settings.filter_radius;
-    for (int i = 0; i < 25; ++i) {
-        const float dx = 0.5f + radius * (float(i % 5) / 2 - 1),
-                    dy = 0.5f + radius * (float(i / 5) / 2 - 1);
-        const Ray r = scene.camera.generate_ray(float(x) + dx, float(y) + dy, {0.5f, 0.5f});
-        SurfaceHit h;
-        if (!scene.accel->intersect(r, 0, kInfinity, &h) || h.object != target) return false;
-        for (const auto& m : scene.media) {
-            float t0 = 0, t1 = h.t;
-            if (m->world_bounds().intersect(r, t0, t1)) return false;
+    // With the shutter open, at times over it too (media bounds cover the whole shutter).
+    const int times = scene.settings.shutter.is_open() ? 9 : 1;
+    for (int k = 0; k < times; ++k)
+        for (int i = 0; i < 25; ++i) {
+            const float dx = 0.5f + radius * (float(i % 5) / 2 - 1),
+                        dy = 0.5f + radius * (float(i / 5) / 2 - 1);
+            const float time = times > 1 ? float(k) / float(times - 1) : 0.0f;
+            const Ray r =
+                scene.camera.generate_ray(float(x) + dx, float(y) + dy, {0.5f, 0.5f}, time);
+            SurfaceHit h;
+            if (!scene.accel->intersect(r, 0, kInfinity, &h) || h.object != target) return false;
+            if (scene.medium_set->overlapping(r, h.t)) return false;
         }
-    }
     return true;
 }
 

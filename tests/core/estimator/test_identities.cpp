@@ -96,6 +96,37 @@ std::string write_fire(const std::string& dir) {
     return write_grids(dir + "/fire.vdb", {density, flame});
 }
 
+// The smoke ball drifting: a uniform velocity grid of (6, 3, 0) file units per second over a
+// box the ball's lookups stay in, for Eulerian motion blur.
+std::string write_drifting_smoke(const std::string& dir) {
+    openvdb::initialize();
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    auto vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(0, 0, 0));
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(1.0 / 24));
+    vel->setTransform(openvdb::math::Transform::createLinearTransform(1.0 / 24));
+    auto acc = grid->getAccessor();
+    auto v = vel->getAccessor();
+    for (int i = -24; i <= 24; ++i)
+        for (int j = -24; j <= 24; ++j)
+            for (int k = -24; k <= 24; ++k) {
+                v.setValue(openvdb::Coord(i, j, k), openvdb::Vec3s(6, 3, 0));
+                const double r = ball_radius(i, j, k);
+                if (r <= 1)
+                    acc.setValue(openvdb::Coord(i, j, k), float(6 * (1 - r) * ball_noise(i, j, k)));
+            }
+    grid->setName("density");
+    vel->setName("velocity");
+    return write_grids(dir + "/drifting_smoke.vdb", {grid, vel});
+}
+
+// The stage's document with the shutter open over [-0.5, 0.5] of frame 1.
+std::string with_shutter(const std::string& doc) {
+    json j = json::parse(doc);
+    j["render"]["shutter"] = {-0.5, 0.5};
+    j["render"]["frames"] = {1, 1};
+    return j.dump();
+}
+
 // An octahedron: a closed, convex mesh that bounds a medium.
 std::string write_octahedron(const std::string& dir) {
     return write_file(dir, "octahedron.obj", R"(v 1 0 0
@@ -256,6 +287,32 @@ std::vector<Case> cases() {
                  96});
     c.push_back(
         {"MaxDepthTwo", identity_stage(kFog + kBlock, "", 2), {"fog", "block"}, {"fog"}, 1280, 96});
+    // Motion blur: a block that slides and turns and a fog that drifts, within the shutter; and
+    // a smoke blurred by its velocity grid. The layers are per sample like everything else.
+    c.push_back({"MovingCasters",
+                 with_shutter(identity_stage(R"(,
+        {"name": "block", "shape": {"type": "box"}, "material": {"type": "diffuse", "albedo": [0.3, 0.6, 0.5]},
+         "transform": {"keyframes": [
+           {"frame": 0, "value": [{"scale": [0.3, 0.2, 0.3]}, {"rotate": {"axis": [0, 1, 0], "angle": 0}}, {"translate": [-0.4, 0.8, 0]}]},
+           {"frame": 2, "value": [{"scale": [0.3, 0.2, 0.3]}, {"rotate": {"axis": [0, 1, 0], "angle": 60}}, {"translate": [0.4, 0.8, 0]}]}]}},
+        {"name": "fog", "medium": {"type": "homogeneous", "density": 2.5, "albedo": [0.8, 0.6, 0.4], "g": 0.3},
+         "transform": {"keyframes": [
+           {"frame": 0, "value": [{"scale": [0.45, 0.3, 0.45]}, {"translate": [-0.3, 0.9, -0.3]}]},
+           {"frame": 2, "value": [{"scale": [0.45, 0.3, 0.45]}, {"translate": [-0.3, 0.9, 0.5]}]}]}})")),
+                 {"fog", "block"},
+                 {"block", "fog"},
+                 800,
+                 192});
+    c.push_back({"VelocityBlurredVdbCaster",
+                 with_shutter(identity_stage(R"(,
+        {"name": "smoke", "medium": {"type": "vdb", "file": ")" +
+                                             write_drifting_smoke(dir) + R"(", "albedo": [0.9, 0.7, 0.5],
+                                     "velocity_grid": "velocity"},
+         "transform": [{"scale": 0.8}, {"translate": [0, 0.9, 0]}]})")),
+                 {"smoke"},
+                 {"smoke"},
+                 256,
+                 384});
     {
         // Two lamps, split by light: each split of the block's layer is the identity with the
         // other lamp dark (black keeps its geometry and removes its emission).
@@ -327,7 +384,8 @@ INSTANTIATE_TEST_SUITE_P(
                                          "TwoSidedEmissiveCaster", "NonConvexEmissiveCaster",
                                          "EmissiveVdbCaster", "ChromaticFogCaster",
                                          "AlphaCardCaster", "MaxDepthOne", "MaxDepthOneMutual",
-                                         "MaxDepthTwo", "SplitByLight"),
+                                         "MaxDepthTwo", "SplitByLight", "MovingCasters",
+                                         "VelocityBlurredVdbCaster"),
                        ::testing::Bool()),
     case_name);
 

@@ -150,6 +150,66 @@ TEST(Transmittance, VdbMajorantsBoundDensity) {
     EXPECT_GT(below_global, checked / 16);
 }
 
+// Velocity blur reads density at p - v(p) s for any time offset s in the shutter: the majorants
+// must bound that too, for the dense grid and the bricks alike. A swirling velocity field, up to
+// 0.3 units per frame, over the noise grid.
+TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
+    const std::string dir = make_temp_dir("vdbvel");
+    auto density = noise_grid();
+    density->setName("density");
+    auto vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(0, 0, 0));
+    vel->setTransform(openvdb::math::Transform::createLinearTransform(1.0 / 24));
+    vel->setName("vel");
+    auto va = vel->getAccessor();
+    for (int z = -4; z < 28; ++z)
+        for (int y = -4; y < 28; ++y)
+            for (int x = -4; x < 28; ++x) {
+                const float fx = x / 24.0f - 0.5f, fz = z / 24.0f - 0.5f;
+                va.setValue({x, y, z}, openvdb::Vec3s(-fz * 14, 3.6f * std::sin(4 * fx), fx * 14));
+            }
+    const std::string path = dir + "/swirl.vdb";
+    {
+        openvdb::io::File f(path);
+        f.write({density, vel});
+        f.close();
+    }
+    VdbExtraGrids extra;
+    extra.velocity = "vel";
+    extra.velocity_scale = 1;
+    extra.shutter = {-0.5f, 0.5f};
+    extra.fps = 24;
+    for (bool sparse : {false, true}) {
+        VdbMedium::force_sparse_majorants(sparse);
+        const VdbMedium vdb(path, "density", 3.0f, Transform::rotate(20, {1, 0, 1}), extra);
+        VdbMedium::force_sparse_majorants(false);
+        Pcg32 rng(19, 3);
+        std::vector<MajorantSegment> segs;
+        int checked = 0, moved = 0;
+        for (int i = 0; i < 1500; ++i) {
+            const Vec3 o(rng.uniform() * 3 - 1.5f, rng.uniform() * 3 - 1.5f, -2);
+            const Vec3 target(rng.uniform() * 1.6f - 0.6f, rng.uniform() * 1.6f - 0.6f,
+                              rng.uniform());
+            const Ray ray{o, normalize(target - o)};
+            segs.clear();
+            vdb.majorants(ray, 0, 10, segs);
+            for (int k = 0; k < 24; ++k) {
+                const float t = 10 * rng.uniform(), time = rng.uniform();
+                const float st = vdb.sigma_t(ray.at(t), time);
+                if (st != vdb.sigma_t(ray.at(t), 0.5f)) ++moved; // 0.5: the frame itself
+                float bound = 0;
+                for (const auto& sg : segs)
+                    if (t >= sg.t0 && t <= sg.t1) bound = std::max(bound, sg.sigma_major);
+                ASSERT_LE(st, bound * (1 + 1e-5f))
+                    << (sparse ? "bricks" : "dense") << ": ray " << i << " t " << t << " time "
+                    << time;
+                if (st > 0) ++checked;
+            }
+        }
+        EXPECT_GT(checked, 1000);
+        EXPECT_GT(moved, checked / 2) << "the velocity must change what lookups read";
+    }
+}
+
 TEST(Transmittance, RatioTrackingAgreesWithDeltaTracking) {
     const std::string dir = make_temp_dir("vdbagree");
     const VdbMedium vdb(write_vdb(dir, "noise.vdb", noise_grid()), "density", 4.0f, Transform());

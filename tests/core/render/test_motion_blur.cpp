@@ -1,0 +1,300 @@
+// Motion blur (docs/scene-format.md, "Motion blur") against references that do not trust it:
+// a moving sphere's blurred edge against its analytic time coverage (the sphere moving, and the
+// camera moving instead); a still scene rendering the same bits with no shutter, a zero-length
+// one and an open one; a velocity-blurred blob against the average of sub-frame renders of the
+// same blob moved by its transform; and the loader's errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <openvdb/openvdb.h>
+
+#include "core/scene/scene_loader.h"
+#include "tests/test_support.h"
+
+namespace umbra::test {
+namespace {
+
+constexpr int kW = 48, kH = 24;
+
+// A black sphere of radius 0.5 in front of a white sky, seen along -z from (0, 0, 5). It moves
+// from x = -2 at frame 0 to x = 2 at frame 2: over the shutter [-0.5, 0.5] of frame 1, from
+// x = -1 to x = 1. With `camera_moves`, the sphere stands at x = 0 and the camera moves the other
+// way, which the picture cannot tell apart.
+std::string moving_sphere_scene(bool camera_moves) {
+    const std::string sphere_xf =
+        camera_moves ? R"({"translate": [0, 0, 0]})"
+                     : R"({"keyframes": [{"frame": 0, "value": {"translate": [-2, 0, 0]}},
+                                         {"frame": 2, "value": {"translate": [2, 0, 0]}}]})";
+    const std::string camera =
+        camera_moves
+            ? R"({"keyframes": [{"frame": 0, "value": {"eye": [2, 0, 5], "target": [2, 0, 0], "fov": 30}},
+                                {"frame": 2, "value": {"eye": [-2, 0, 5], "target": [-2, 0, 0], "fov": 30}}]})"
+            : R"({"eye": [0, 0, 5], "target": [0, 0, 0], "fov": 30})";
+    return R"({
+      "render": {"resolution": [)" +
+           std::to_string(kW) + ", " + std::to_string(kH) +
+           R"(], "spp": 256, "max_depth": 1, "seed": 5, "frames": [1, 2],
+                 "shutter": [-0.5, 0.5], "filter": {"type": "box"}},
+      "camera": )" +
+           camera + R"(,
+      "objects": [{"name": "ball", "shape": {"type": "sphere", "radius": 0.5},
+                   "material": {"type": "diffuse", "albedo": [0, 0, 0]}, "transform": )" +
+           sphere_xf + R"(}],
+      "lights": [{"type": "environment", "radiance": [1, 1, 1]}]
+    })";
+}
+
+// The fraction of the shutter during which the ray o + t d (t > 0) meets a sphere of radius r
+// whose centre moves linearly from c0 to c1.
+double covered_fraction(const Vec3& o, const Vec3& d, const Vec3& c0, const Vec3& c1, double r) {
+    // |perp(c(u) - o)|^2 = |a + u b|^2 with a, b the parts perpendicular to d.
+    auto perp = [&](const Vec3& v) { return v - d * dot(v, d); };
+    const Vec3 a = perp(c0 - o), b = perp(c1 - c0);
+    const double A = dot(b, b), B = 2.0 * dot(a, b), C = double(dot(a, a)) - r * r;
+    if (A < 1e-12) return C < 0 ? 1 : 0;
+    const double disc = B * B - 4 * A * C;
+    if (disc <= 0) return 0;
+    const double s = std::sqrt(disc);
+    const double u0 = std::max(0.0, (-B - s) / (2 * A)), u1 = std::min(1.0, (-B + s) / (2 * A));
+    return std::max(0.0, u1 - u0);
+}
+
+// Column means over the middle rows: the analytic value (the film point integrated over each
+// pixel on a 24 x 24 grid, time exactly) and the render's.
+struct Profile {
+    std::vector<double> reference, rendered, sigma;
+};
+
+Profile edge_profile(bool camera_moves) {
+    auto scene = scene_from_json(moving_sphere_scene(camera_moves));
+    EXPECT_TRUE(scene->camera.motion.empty() == !camera_moves);
+    EXPECT_EQ(scene->objects[0].motion.moves(), !camera_moves);
+    const Image img = render_image(*scene);
+    // The still geometry the reference sees: camera at x = 0, the sphere from -1 to 1.
+    Camera cam = scene->camera;
+    cam.motion.clear();
+    cam.camera_to_world = Transform::look_at({0, 0, 5}, {0, 0, 0}, {0, 1, 0});
+    cam.fov_y_degrees = 30;
+    Profile p;
+    const int y0 = kH / 2 - 4, y1 = kH / 2 + 4;
+    const int spp = scene->settings.spp;
+    for (int x = 0; x < kW; ++x) {
+        double ref = 0, rend = 0, sd = 0;
+        for (int y = y0; y < y1; ++y) {
+            double seen = 0;
+            constexpr int kGrid = 24;
+            for (int j = 0; j < kGrid; ++j)
+                for (int i = 0; i < kGrid; ++i) {
+                    const Ray r = cam.generate_ray(float(x) + (float(i) + 0.5f) / kGrid,
+                                                   float(y) + (float(j) + 0.5f) / kGrid, {0, 0});
+                    seen += 1 - covered_fraction(r.o, r.d, {-1, 0, 0}, {1, 0, 0}, 0.5);
+                }
+            seen /= kGrid * kGrid;
+            ref += seen;
+            rend += img.at(x, y, 0);
+            // Each sample is 0 or 1: a variance of at most p (1 - p) / spp (stratification
+            // only lowers it).
+            sd += std::sqrt(seen * (1 - seen) / spp);
+        }
+        const int n = y1 - y0;
+        p.reference.push_back(ref / n);
+        p.rendered.push_back(rend / n);
+        // The rows' errors need not be independent: the mean of their standard deviations is
+        // the safe bound on the mean's.
+        p.sigma.push_back(sd / n);
+    }
+    return p;
+}
+
+void expect_profile_matches(const Profile& p) {
+    double blurred = 0;
+    for (size_t x = 0; x < p.reference.size(); ++x) {
+        const double diff = std::fabs(p.rendered[x] - p.reference[x]);
+        EXPECT_LE(diff, 5 * p.sigma[x] + 2e-3)
+            << "column " << x << ": rendered " << p.rendered[x] << ", analytic " << p.reference[x];
+        // Partly covered columns: the blur itself (a still sphere leaves none between 0.05
+        // and 0.95 but its anti-aliased edge pixels).
+        if (p.reference[x] > 0.05 && p.reference[x] < 0.95) ++blurred;
+    }
+    EXPECT_GE(blurred, 16) << "the reference should show a wide blurred edge";
+}
+
+TEST(MotionBlur, AMovingSpheresBlurredEdgeMatchesItsAnalyticTimeCoverage) {
+    expect_profile_matches(edge_profile(false));
+}
+
+TEST(MotionBlur, AMovingCameraBlursAStillSphereTheSameWay) {
+    expect_profile_matches(edge_profile(true));
+}
+
+// A still frame: the same bits without a shutter, with a zero-length one and with an open one
+// (the time is drawn outside the sampler's numbered dimensions, and nothing looks at it).
+TEST(MotionBlur, AStillSceneRendersTheSameBitsWithAndWithoutAShutter) {
+    auto scene_with = [](const std::string& shutter) {
+        return R"({
+          "render": {"resolution": [24, 16], "spp": 8, "seed": 2)" +
+               shutter + R"(},
+          "camera": {"eye": [0, 1, 4], "target": [0, 0.3, 0]},
+          "objects": [
+            {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": [0.7, 0.7, 0.7]},
+             "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
+            {"name": "ball", "shape": {"type": "sphere", "radius": 0.4, "center": [0, 0.4, 0]},
+             "material": {"type": "diffuse", "albedo": [0.8, 0.2, 0.1]}},
+            {"name": "fog", "medium": {"type": "homogeneous", "density": 1.5, "albedo": [0.8, 0.8, 0.8]},
+             "transform": [{"scale": 0.3}, {"translate": [0.8, 0.5, 0]}]}],
+          "lights": [{"type": "point", "position": [1, 2, 1], "intensity": [8, 8, 8]}],
+          "shadow_layers": {"casters": ["ball", "fog"]}
+        })";
+    };
+    const Image none = render_image(*scene_from_json(scene_with("")));
+    const Image zero = render_image(*scene_from_json(scene_with(R"(, "shutter": [0, 0])")));
+    const Image open = render_image(*scene_from_json(scene_with(R"(, "shutter": [-0.25, 0.25])")));
+    ASSERT_EQ(none.data.size(), zero.data.size());
+    EXPECT_TRUE(none.data == zero.data);
+    EXPECT_TRUE(none.data == open.data);
+}
+
+// A blob of constant density, 1/16-unit voxels, radius 8 voxels, with a uniform velocity grid
+// of `vx` units per second over a box large enough for every lookup.
+std::string write_blob(const std::string& dir, float vx) {
+    openvdb::initialize();
+    auto density = openvdb::FloatGrid::create(0.0f);
+    auto velocity = openvdb::Vec3SGrid::create(openvdb::Vec3s(0, 0, 0));
+    for (openvdb::GridBase* g : {static_cast<openvdb::GridBase*>(density.get()),
+                                 static_cast<openvdb::GridBase*>(velocity.get())})
+        g->setTransform(openvdb::math::Transform::createLinearTransform(1.0 / 16));
+    auto d = density->getAccessor();
+    auto v = velocity->getAccessor();
+    for (int i = -24; i <= 24; ++i)
+        for (int j = -24; j <= 24; ++j)
+            for (int k = -24; k <= 24; ++k) {
+                if (i * i + j * j + k * k <= 64) d.setValue({i, j, k}, 1.0f);
+                v.setValue({i, j, k}, openvdb::Vec3s(vx, 0, 0));
+            }
+    density->setName("density");
+    velocity->setName("velocity");
+    openvdb::io::File f(dir + "/blob.vdb");
+    f.write({density, velocity});
+    f.close();
+    return dir + "/blob.vdb";
+}
+
+std::string blob_scene(const std::string& vdb, const std::string& render_extra, float dx,
+                       bool velocity, int seed, int spp) {
+    return R"({
+      "render": {"resolution": [40, 24], "spp": )" +
+           std::to_string(spp) + R"(, "max_depth": 3, "seed": )" + std::to_string(seed) +
+           render_extra + R"(},
+      "camera": {"eye": [0, 0.8, 3.2], "target": [0, 0.4, 0], "fov": 35},
+      "objects": [
+        {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": [0.7, 0.7, 0.7]},
+         "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
+        {"name": "blob", "medium": {"type": "vdb", "file": ")" +
+           vdb + R"(", "density_scale": 6, "albedo": [0.9, 0.9, 0.9])" +
+           (velocity ? R"(, "velocity_grid": "velocity")" : "") + R"(},
+         "transform": {"translate": [)" +
+           std::to_string(dx) + R"(, 0.55, 0]}}],
+      "lights": [{"type": "directional", "direction": [0.4, -1, -0.3], "irradiance": [3, 3, 3]},
+                 {"type": "environment", "radiance": [0.3, 0.35, 0.4]}],
+      "shadow_layers": {"casters": ["blob"]}
+    })";
+}
+
+// Eulerian blur of a uniform velocity is a translation: averaged over the shutter, it is the
+// average of the blob rendered at each sub-frame position. Both sides are rendered with K
+// independent seeds, so the noise of their difference is measured, not assumed.
+TEST(MotionBlur, VelocityBlurOfABlobEqualsTheAverageOfSubFrameRenders) {
+    const std::string dir = make_temp_dir("velocity_blur");
+    // 1.2 units per frame at 24 frames per second; the shutter [0, 0.5] (not centred, so that
+    // the direction of the motion matters) spans 0.6 units.
+    const float per_frame = 1.2f;
+    const std::string vdb = write_blob(dir, per_frame * 24);
+    constexpr int kSub = 16, kSpp = 256, kSeeds = 4;
+    std::vector<Image> blurred, subframes;
+    for (int seed = 11; seed < 11 + kSeeds; ++seed) {
+        blurred.push_back(render_image(*scene_from_json(
+            blob_scene(vdb, R"(, "shutter": [0, 0.5])", 0, true, seed, kSpp), dir)));
+        Image sum;
+        for (int i = 0; i < kSub; ++i) {
+            // Density at p and time offset s reads p - v s: the blob stands at v s.
+            const float s = 0.5f * (float(i) + 0.5f) / kSub;
+            Image one = render_image(*scene_from_json(
+                blob_scene(vdb, "", per_frame * s, false, seed * 100 + i, kSpp / kSub), dir));
+            if (sum.data.empty())
+                sum = one;
+            else
+                for (size_t k = 0; k < sum.data.size(); ++k) sum.data[k] += one.data[k];
+        }
+        for (float& f : sum.data) f /= kSub;
+        subframes.push_back(sum);
+    }
+    const Image still =
+        render_image(*scene_from_json(blob_scene(vdb, "", 0, false, 99, kSpp * kSeeds), dir));
+    // 4 x 4 pixel blocks of the red channel of the main image and of the shadow layer (the
+    // scene is grey: the other channels would repeat them).
+    const int w = blurred[0].width, h = blurred[0].height, nc = blurred[0].channels();
+    std::vector<int> channels = {0};
+    for (int c = 0; c < nc; ++c)
+        if (blurred[0].channel_names[c] == "shadow_blob.R") channels.push_back(c);
+    ASSERT_EQ(channels.size(), 2u);
+    double d2 = 0, var = 0, still_d2 = 0;
+    for (int c : channels)
+        for (int by = 0; by < h; by += 4)
+            for (int bx = 0; bx < w; bx += 4) {
+                auto block = [&](const Image& img) {
+                    double v = 0;
+                    for (int y = by; y < by + 4; ++y)
+                        for (int x = bx; x < bx + 4; ++x) v += img.at(x, y, c) / 16.0;
+                    return v;
+                };
+                std::vector<double> d;
+                double ref = 0;
+                for (int k = 0; k < kSeeds; ++k) {
+                    d.push_back(block(blurred[size_t(k)]) - block(subframes[size_t(k)]));
+                    ref += block(subframes[size_t(k)]) / kSeeds;
+                }
+                const MeanError me = mean_error(d);
+                d2 += me.mean * me.mean;
+                var += me.stderr_ * me.stderr_;
+                const double sd = block(still) - ref;
+                still_d2 += sd * sd;
+            }
+    // Unbiased, the squared mean differences sum to their variance: a ratio near 1 (measured
+    // over eight sets of seeds: 0.53 to 1.26, mean 0.98).
+    EXPECT_LT(d2 / var, 2.0) << "sum d^2 " << d2 << ", sum var " << var;
+    // And the test sees motion: the still blob is far from the blurred reference.
+    EXPECT_GT(still_d2 / var, 50.0) << "sum d^2 " << still_d2 << ", sum var " << var;
+}
+
+TEST(MotionBlur, BadShuttersAndMovingEmittersAreRefusedWithTheirPath) {
+    auto error_of = [](const std::string& render, const std::string& extra_object) {
+        try {
+            scene_from_json(R"({"render": {"resolution": [8, 8])" + render + R"(},
+              "camera": {"eye": [0, 0, 5], "target": [0, 0, 0]},
+              "objects": [{"name": "b", "shape": {"type": "box"}, "material": {"type": "diffuse", "albedo": [0.5, 0.5, 0.5]}})" +
+                            extra_object + R"(],
+              "lights": [{"type": "point", "position": [0, 3, 3], "intensity": [1, 1, 1]}]})");
+        } catch (const SceneError& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    EXPECT_NE(error_of(R"(, "shutter": [0.5, -0.5])", "").find("render.shutter: the shutter closes "
+                                                               "before it opens"),
+              std::string::npos);
+    EXPECT_NE(error_of(R"(, "shutter": 0.5)", "").find("render.shutter: expected [open, close]"),
+              std::string::npos);
+    EXPECT_NE(error_of(R"(, "motion_steps": 1)", "").find("render.motion_steps"),
+              std::string::npos);
+    const std::string emitter = R"(, {"name": "lamp", "shape": {"type": "quad"},
+        "material": {"type": "emission", "radiance": [1, 1, 1]},
+        "transform": {"keyframes": [{"frame": 1, "value": {"translate": [0, 0, 0]}},
+                                    {"frame": 2, "value": {"translate": [1, 0, 0]}}]}})";
+    EXPECT_NE(error_of(R"(, "shutter": [0, 0.5])", emitter)
+                  .find("objects[1].transform: an emissive object cannot move"),
+              std::string::npos);
+    EXPECT_EQ(error_of("", emitter), "") << "a closed shutter: the emitter is where frame 1 has it";
+}
+
+} // namespace
+} // namespace umbra::test
