@@ -8,6 +8,7 @@
 
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/Morphology.h>
 
 #include <algorithm>
 #include <array>
@@ -253,8 +254,17 @@ public:
         // Shrinking the noise frequency as the puff grows makes its billows expand with it
         // instead of the puff sliding over a fixed noise pattern.
         noiseScale_ = 6.0f / (0.45f + 0.55f * growth);
-        drift_ = Vec3(0.02f * f, -0.05f * f, 0.012f * f);
+        drift_ = kDrift * f;
         warpAmp_ = 0.01f + 0.18f * radius_;
+        // Growth rates per frame, by central differences of the curves above.
+        const auto radius_at = [&](float g) {
+            return 0.06f + 0.3f * std::pow(std::max(g, 0.0f) / float(frames), 0.6f);
+        };
+        const auto height_at = [&](float g) {
+            return 0.04f + 0.26f * std::pow(std::max(g, 0.0f) / float(frames), 0.7f);
+        };
+        radiusRate_ = radius_at(f + 0.5f) - radius_at(f - 0.5f);
+        heightRate_ = height_at(f + 0.5f) - height_at(f - 0.5f);
     }
 
     float density(const Vec3& p) const {
@@ -286,6 +296,17 @@ public:
         return dens * window_(p);
     }
 
+    // How the smoke moves, in grid units per frame: the puff's growth (its shape scales about
+    // the hole with its radius and height) and the drift of its noise pattern. This is the
+    // motion that carries one frame's smoke into the next, so velocity blur smears each frame
+    // along the way the sequence goes.
+    Vec3 velocity(const Vec3& p) const {
+        const Vec3 rel = p - kSource;
+        return Vec3(rel.x() * radiusRate_ / radius_, rel.y() * heightRate_ / height_,
+                    rel.z() * radiusRate_ / radius_) -
+               kDrift / noiseScale_;
+    }
+
     float rowRadius(float y) const {
         const float warp = kNoiseBound * warpAmp_;
         const float puffReach = 1.0f + kTurbulence * kBillowBound;
@@ -302,11 +323,13 @@ private:
     static constexpr float kColumnNoise = 0.2f;
     static constexpr float kBillowBound = 2.0f * kNoiseBound - 1.0f;
     inline static const Vec3 kSource{0.5f, 0.0f, 0.5f};
+    inline static const Vec3 kDrift{0.02f, -0.05f, 0.012f}; // noise space, per frame
 
     GradientNoise noise_;
     EdgeWindow window_;
     float progress_ = 1.0f;
     float radius_ = 0.0f, height_ = 0.0f;
+    float radiusRate_ = 0.0f, heightRate_ = 0.0f;
     float noiseScale_ = 1.0f;
     float warpAmp_ = 0.0f;
     Vec3 drift_;
@@ -490,6 +513,7 @@ struct Options {
     int frame = 1;
     int frames = 24;
     uint64_t seed = 7;
+    float fps = 24; // the manhole's velocity grid is per second at this frame rate
 };
 
 void printUsage(std::FILE* to) {
@@ -777,7 +801,27 @@ int main(int argc, char** argv) {
         fillGrid(ManholeField(opts.seed, opts.frame, opts.frames, opts.res), opts.res, *grid,
                  maxDensity);
 
-    if (!writeGrids(openvdb::GridCPtrVec{grid}, opts.out)) return kExitFailure;
+    openvdb::GridCPtrVec grids{grid};
+    if (opts.kind == "manhole") {
+        // Velocity where the smoke is and a few voxels around it (a lookup advected back from
+        // just outside the smoke must find the way in), in the file's units per second.
+        const ManholeField field(opts.seed, opts.frame, opts.frames, opts.res);
+        auto velocity = makeGrid<openvdb::Vec3SGrid>("velocity", Vec3(0.0f), opts);
+        velocity->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+        velocity->tree().topologyUnion(grid->tree());
+        openvdb::tools::dilateActiveValues(velocity->tree(), 3, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                           openvdb::tools::IGNORE_TILES);
+        const float inv = 1.0f / static_cast<float>(opts.res);
+        for (auto v = velocity->beginValueOn(); v; ++v) {
+            const openvdb::Coord c = v.getCoord();
+            const Vec3 p((static_cast<float>(c.x()) + 0.5f) * inv,
+                         (static_cast<float>(c.y()) + 0.5f) * inv,
+                         (static_cast<float>(c.z()) + 0.5f) * inv);
+            v.setValue(field.velocity(p) * opts.fps);
+        }
+        grids.push_back(velocity);
+    }
+    if (!writeGrids(grids, opts.out)) return kExitFailure;
 
     std::printf("make_smoke: wrote %s grid 'density' to %s (res %d, frame %d/%d, seed %llu): "
                 "%llu voxels, max density %.4f, %.2f s\n",
