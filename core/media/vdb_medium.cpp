@@ -112,13 +112,14 @@ struct VdbMedium::Impl {
         const float seconds = extra.shutter.frame_offset(time) / extra.fps;
         if (seconds == 0) return p;
         const Vec3 q = velocity->world_to_index.point(p);
-        const auto acc = velocity->grid->getConstUnsafeAccessor();
-        const openvdb::Vec3s v =
-            openvdb::tools::BoxSampler::sample(acc, openvdb::Vec3R(q.x, q.y, q.z));
+        const openvdb::Vec3s v = openvdb::tools::BoxSampler::sample(velocity_accessor(),
+                                                                    openvdb::Vec3R(q.x, q.y, q.z));
         return p - object_to_world.vector(Vec3(v.x(), v.y(), v.z())) *
                        (extra.velocity_scale * seconds);
     }
     void measure_velocity();
+    // The calling thread's accessor of the velocity grid, kept between calls (see sigma_t).
+    const openvdb::Vec3SGrid::ConstUnsafeAccessor& velocity_accessor() const;
     // Where the medium emits, tracking needs tentative collisions even with no density: the
     // majorant there is at least this (one per majorant cell on average), in world units.
     float emission_floor = 0;
@@ -239,14 +240,20 @@ void VdbMedium::Impl::build_majorants() {
     // bounds cells (v - 1) >> 2 ... v >> 2. Every stored voxel counts, active or not.
     // Sparse bricks take the velocity dilation here, voxel by voxel; the dense grid is dilated
     // after, axis by axis, which costs far less.
-    const int raise_pad = sparse ? shift_cells : 0;
+    // A shift of a few voxels is taken voxel by voxel instead (a voxel's reach grows by the
+    // shift, which mostly stays inside its own cell): far tighter for slow smoke.
+    const int shift_voxels = blurred() ? int(std::ceil(double(max_shift_voxels))) : 0;
+    const bool by_voxel = shift_voxels <= 2 * kBlock;
+    const int pad_voxels = by_voxel ? shift_voxels : 0;
+    const int raise_pad = sparse && !by_voxel ? shift_cells : 0;
     auto raise = [&](const openvdb::Coord& a, const openvdb::Coord& b, float val) {
-        for (int z = ((a.z() - 1) >> kBlockLog2) - raise_pad;
-             z <= (b.z() >> kBlockLog2) + raise_pad; ++z)
-            for (int y = ((a.y() - 1) >> kBlockLog2) - raise_pad;
-                 y <= (b.y() >> kBlockLog2) + raise_pad; ++y)
-                for (int x = ((a.x() - 1) >> kBlockLog2) - raise_pad;
-                     x <= (b.x() >> kBlockLog2) + raise_pad; ++x)
+        const openvdb::Coord lo = a - openvdb::Coord(pad_voxels + 1), hi = b + openvdb::Coord(pad_voxels);
+        for (int z = (lo.z() >> kBlockLog2) - raise_pad; z <= (hi.z() >> kBlockLog2) + raise_pad;
+             ++z)
+            for (int y = (lo.y() >> kBlockLog2) - raise_pad;
+                 y <= (hi.y() >> kBlockLog2) + raise_pad; ++y)
+                for (int x = (lo.x() >> kBlockLog2) - raise_pad;
+                     x <= (hi.x() >> kBlockLog2) + raise_pad; ++x)
                     if (float* r = raw_at({x, y, z})) *r = std::max(*r, val);
     };
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
@@ -259,7 +266,7 @@ void VdbMedium::Impl::build_majorants() {
         it.getBoundingBox(tb);
         raise(tb.min(), tb.max(), *it);
     }
-    if (!sparse && shift_cells > 0) {
+    if (!sparse && !by_voxel && shift_cells > 0) {
         // Running maximum over 2 shift_cells + 1 cells along each axis in turn: a box dilation.
         std::vector<float> line, out;
         for (int a = 0; a < 3; ++a) {
@@ -555,7 +562,21 @@ struct CachedAccessor {
     std::optional<openvdb::FloatGrid::ConstUnsafeAccessor> acc;
 };
 thread_local CachedAccessor tl_accessor;
+struct CachedVectorAccessor {
+    uint64_t serial = 0;
+    std::optional<openvdb::Vec3SGrid::ConstUnsafeAccessor> acc;
+};
+thread_local CachedVectorAccessor tl_velocity_accessor;
 } // namespace
+
+const openvdb::Vec3SGrid::ConstUnsafeAccessor& VdbMedium::Impl::velocity_accessor() const {
+    CachedVectorAccessor& c = tl_velocity_accessor;
+    if (c.serial != serial) {
+        c.acc.emplace(velocity->grid->getConstUnsafeAccessor());
+        c.serial = serial;
+    }
+    return *c.acc;
+}
 
 float VdbMedium::sigma_t(const Vec3& p_now, float time) const {
     const Vec3 q = impl_->world_to_index.point(impl_->advected(p_now, time));

@@ -178,7 +178,11 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
     extra.velocity_scale = 1;
     extra.shutter = {-0.5f, 0.5f};
     extra.fps = 24;
+    // Scale 1 moves lookups up to ~9 voxels (majorant cells dilated whole); 0.2 by ~2 (each
+    // voxel's reach grown by the shift).
+    for (float scale : {1.0f, 0.2f})
     for (bool sparse : {false, true}) {
+        extra.velocity_scale = scale;
         VdbMedium::force_sparse_majorants(sparse);
         const VdbMedium vdb(path, "density", 3.0f, Transform::rotate(20, {1, 0, 1}), extra);
         VdbMedium::force_sparse_majorants(false);
@@ -200,7 +204,8 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
                 for (const auto& sg : segs)
                     if (t >= sg.t0 && t <= sg.t1) bound = std::max(bound, sg.sigma_major);
                 ASSERT_LE(st, bound * (1 + 1e-5f))
-                    << (sparse ? "bricks" : "dense") << ": ray " << i << " t " << t << " time "
+                    << (sparse ? "bricks" : "dense") << ", scale " << scale << ": ray " << i
+                    << " t " << t << " time "
                     << time;
                 if (st > 0) ++checked;
             }
