@@ -15,8 +15,8 @@ Ray Camera::generate_ray(float film_x, float film_y, Vec2 lens_u, float time) co
         motion_segment(time, motion.size(), &i, &f);
         const CameraPose &a = motion[i], &b = motion[i + 1];
         for (int k = 0; k < 16; ++k)
-            to_world.m[k] = a.camera_to_world.matrix().m[k] * (1 - f) +
-                            b.camera_to_world.matrix().m[k] * f;
+            to_world.m[k] =
+                a.camera_to_world.matrix().m[k] * (1 - f) + b.camera_to_world.matrix().m[k] * f;
         fov = a.fov_y_degrees * (1 - f) + b.fov_y_degrees * f;
         lens_r = a.lens_radius * (1 - f) + b.lens_radius * f;
         focus = a.focus_distance * (1 - f) + b.focus_distance * f;

@@ -69,7 +69,6 @@ bool collect_tagged(const std::vector<const Medium*>& media, const Ray* local, f
     return true;
 }
 
-
 thread_local Ray tl_local[64];
 
 } // namespace
@@ -87,9 +86,9 @@ MediumSet::MediumSet(std::vector<const Medium*> media, std::vector<Motion> motio
             Bounds3 all;
             for (const Mat4& s : motion_[i].steps)
                 for (int c = 0; c < 8; ++c)
-                    all.extend(Motion::point(s, Vec3(c & 1 ? b.hi.x : b.lo.x,
-                                                     c & 2 ? b.hi.y : b.lo.y,
-                                                     c & 4 ? b.hi.z : b.lo.z)));
+                    all.extend(
+                        Motion::point(s, Vec3(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y,
+                                              c & 4 ? b.hi.z : b.lo.z)));
             b = all;
         }
         bounds_.push_back(b);

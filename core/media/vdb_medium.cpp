@@ -112,10 +112,10 @@ struct VdbMedium::Impl {
         const float seconds = extra.shutter.frame_offset(time) / extra.fps;
         if (seconds == 0) return p;
         const Vec3 q = velocity->world_to_index.point(p);
-        const openvdb::Vec3s v = openvdb::tools::BoxSampler::sample(velocity_accessor(),
-                                                                    openvdb::Vec3R(q.x, q.y, q.z));
-        return p - object_to_world.vector(Vec3(v.x(), v.y(), v.z())) *
-                       (extra.velocity_scale * seconds);
+        const openvdb::Vec3s v =
+            openvdb::tools::BoxSampler::sample(velocity_accessor(), openvdb::Vec3R(q.x, q.y, q.z));
+        return p -
+               object_to_world.vector(Vec3(v.x(), v.y(), v.z())) * (extra.velocity_scale * seconds);
     }
     void measure_velocity();
     // The calling thread's accessor of the velocity grid, kept between calls (see sigma_t).
@@ -222,6 +222,14 @@ void VdbMedium::Impl::build_majorants() {
     for (int a = 0; a < 3; ++a) cells *= double(hi[a]) - lo[a] + 3;
     for (int a = 0; a < 3; ++a) dims[a] = hi[a] - lo[a] + 3;
     sparse = g_force_sparse_majorants || cells > double(kMaxDenseMajorantCells);
+    // Dilating bricks by many cells would cost every voxel the cells of its reach; until the
+    // bricks learn a separable dilation, such a blur is refused rather than left to run.
+    if (sparse && blurred() && max_shift_voxels > float(2 * kBlock))
+        throw std::runtime_error(
+            "velocity blur moves density up to " + std::to_string(int(max_shift_voxels)) +
+            " voxels within the shutter over a grid this large (" + std::to_string(int64_t(cells)) +
+            " majorant cells); at most 8 voxels are supported there: lower velocity_scale or "
+            "the shutter");
     if (sparse)
         for (int a = 0; a < 3; ++a) brick_dims[a] = (dims[a] + kBrick - 1) >> kBrickLog2;
     else
@@ -238,22 +246,19 @@ void VdbMedium::Impl::build_majorants() {
     // Trilinear interpolation at x reads the voxels floor(x) and floor(x) + 1 on each axis, so a
     // point in cell c (voxels [4c, 4c + 4) along an axis) reads voxels 4c ... 4c + 4: voxel v
     // bounds cells (v - 1) >> 2 ... v >> 2. Every stored voxel counts, active or not.
-    // Sparse bricks take the velocity dilation here, voxel by voxel; the dense grid is dilated
-    // after, axis by axis, which costs far less.
+    // A velocity shift of up to two cells is taken here, voxel by voxel; a longer one dilates
+    // the dense grid after, axis by axis (bricks refuse it, above).
     // A shift of a few voxels is taken voxel by voxel instead (a voxel's reach grows by the
     // shift, which mostly stays inside its own cell): far tighter for slow smoke.
     const int shift_voxels = blurred() ? int(std::ceil(double(max_shift_voxels))) : 0;
     const bool by_voxel = shift_voxels <= 2 * kBlock;
     const int pad_voxels = by_voxel ? shift_voxels : 0;
-    const int raise_pad = sparse && !by_voxel ? shift_cells : 0;
     auto raise = [&](const openvdb::Coord& a, const openvdb::Coord& b, float val) {
-        const openvdb::Coord lo = a - openvdb::Coord(pad_voxels + 1), hi = b + openvdb::Coord(pad_voxels);
-        for (int z = (lo.z() >> kBlockLog2) - raise_pad; z <= (hi.z() >> kBlockLog2) + raise_pad;
-             ++z)
-            for (int y = (lo.y() >> kBlockLog2) - raise_pad;
-                 y <= (hi.y() >> kBlockLog2) + raise_pad; ++y)
-                for (int x = (lo.x() >> kBlockLog2) - raise_pad;
-                     x <= (hi.x() >> kBlockLog2) + raise_pad; ++x)
+        const openvdb::Coord lo = a - openvdb::Coord(pad_voxels + 1),
+                             hi = b + openvdb::Coord(pad_voxels);
+        for (int z = lo.z() >> kBlockLog2; z <= hi.z() >> kBlockLog2; ++z)
+            for (int y = lo.y() >> kBlockLog2; y <= hi.y() >> kBlockLog2; ++y)
+                for (int x = lo.x() >> kBlockLog2; x <= hi.x() >> kBlockLog2; ++x)
                     if (float* r = raw_at({x, y, z})) *r = std::max(*r, val);
     };
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
@@ -267,27 +272,32 @@ void VdbMedium::Impl::build_majorants() {
         raise(tb.min(), tb.max(), *it);
     }
     if (!sparse && !by_voxel && shift_cells > 0) {
-        // Running maximum over 2 shift_cells + 1 cells along each axis in turn: a box dilation.
-        std::vector<float> line, out;
+        // A box dilation, axis by axis: the running maximum over 2 shift_cells + 1 cells by van
+        // Herk and Gil-Werman's two passes (prefix and suffix maxima over blocks of the window's
+        // width), so its cost does not grow with the radius.
+        const int r = shift_cells, width = 2 * r + 1;
+        std::vector<float> line, prefix, suffix;
         for (int a = 0; a < 3; ++a) {
             const int b = (a + 1) % 3, c = (a + 2) % 3;
             const size_t stride[3] = {1, size_t(dims[0]), size_t(dims[0]) * dims[1]};
-            line.resize(size_t(dims[a]));
-            out.resize(size_t(dims[a]));
+            const size_t n = size_t(dims[a]), m = n + 2 * size_t(r);
+            line.assign(m, 0.0f);
+            prefix.resize(m);
+            suffix.resize(m);
             for (int j = 0; j < dims[b]; ++j)
                 for (int k = 0; k < dims[c]; ++k) {
                     float* base = &cell_max[size_t(j) * stride[b] + size_t(k) * stride[c]];
-                    for (int i = 0; i < dims[a]; ++i) line[size_t(i)] = base[size_t(i) * stride[a]];
-                    // A monotone deque would be O(n); the radius is a few cells, so this is
-                    // as fast in practice and obviously right.
-                    for (int i = 0; i < dims[a]; ++i) {
-                        float m = 0;
-                        for (int d = std::max(0, i - shift_cells);
-                             d <= std::min(dims[a] - 1, i + shift_cells); ++d)
-                            m = std::max(m, line[size_t(d)]);
-                        out[size_t(i)] = m;
-                    }
-                    for (int i = 0; i < dims[a]; ++i) base[size_t(i) * stride[a]] = out[size_t(i)];
+                    // Majorants are >= 0: zeros pad the line's ends.
+                    for (size_t i = 0; i < n; ++i) line[i + size_t(r)] = base[i * stride[a]];
+                    for (size_t i = 0; i < m; ++i)
+                        prefix[i] =
+                            i % size_t(width) == 0 ? line[i] : std::max(prefix[i - 1], line[i]);
+                    for (size_t i = m; i-- > 0;)
+                        suffix[i] = (i + 1) % size_t(width) == 0 || i + 1 == m
+                                        ? line[i]
+                                        : std::max(suffix[i + 1], line[i]);
+                    for (size_t i = 0; i < n; ++i)
+                        base[i * stride[a]] = std::max(suffix[i], prefix[i + 2 * size_t(r)]);
                 }
         }
     }
@@ -305,10 +315,9 @@ void VdbMedium::Impl::build_majorants() {
         emission_floor = 1 / std::max(block, 1e-12f);
         const int g = shift_cells; // glowing voxels move with the velocity too
         for (const openvdb::Coord& k : glowing)
-            for (int z = ((k.z() - 1) >> kBlockLog2) - g; z <= ((k.z() + 1) >> kBlockLog2) + g;
-                 ++z)
-                for (int y = ((k.y() - 1) >> kBlockLog2) - g;
-                     y <= ((k.y() + 1) >> kBlockLog2) + g; ++y)
+            for (int z = ((k.z() - 1) >> kBlockLog2) - g; z <= ((k.z() + 1) >> kBlockLog2) + g; ++z)
+                for (int y = ((k.y() - 1) >> kBlockLog2) - g; y <= ((k.y() + 1) >> kBlockLog2) + g;
+                     ++y)
                     for (int x = ((k.x() - 1) >> kBlockLog2) - g;
                          x <= ((k.x() + 1) >> kBlockLog2) + g; ++x) {
                         const openvdb::Coord c = openvdb::Coord(x, y, z) - block_lo;

@@ -524,8 +524,7 @@ void Loader::read_object(const JsonNode& n) {
         std::vector<Transform> steps;
         for (size_t k = 0; k < step_docs_.size(); ++k) {
             const JsonNode sn = at_step(k, "objects", object_index_);
-            steps.push_back(sn.has("transform") ? read_transform(sn.at("transform"))
-                                                : Transform());
+            steps.push_back(sn.has("transform") ? read_transform(sn.at("transform")) : Transform());
         }
         o.motion = Motion::relative(steps, xf);
         for (size_t k = 0; k < steps.size() && o.motion.moves(); ++k) {
@@ -960,8 +959,8 @@ std::unique_ptr<Scene> Loader::load(const json& source) {
             for (int k = 0; k < s.motion_steps; ++k)
                 step_docs_.push_back(resolve_keyframes(
                     source,
-                    double(frame_) + double(s.shutter.frame_offset(float(k) /
-                                                                   float(s.motion_steps - 1))),
+                    double(frame_) +
+                        double(s.shutter.frame_offset(float(k) / float(s.motion_steps - 1))),
                     name_));
     }
     const JsonNode root(doc, "", name_);

@@ -1,8 +1,8 @@
 // libFuzzer: arbitrary bytes as an OpenVDB density grid (and a fire's grid set), through VdbMedium
-// (OpenVDB's reader, then Umbra's checks and majorant build). Every input ends in a medium or an
-// exception; the library's own robustness counts. A damaged length can make OpenVDB ask for any
-// amount of memory: run with ASAN_OPTIONS=allocator_may_return_null=1 so that ends in
-// std::bad_alloc, as it does under the validator's address-space limit.
+// (OpenVDB's reader, then Umbra's checks and majorant build, velocity blur's included). Every input
+// ends in a medium or an exception; the library's own robustness counts. A damaged length can make
+// OpenVDB ask for any amount of memory: run with ASAN_OPTIONS=allocator_may_return_null=1 so that
+// ends in std::bad_alloc, as it does under the validator's address-space limit.
 #include <exception>
 #include <new>
 
@@ -26,9 +26,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         extra.emission = "flame";
         extra.temperature = "temperature";
         extra.color = "color";
+        extra.velocity = "velocity"; // motion blur over a half-frame shutter
+        extra.shutter = {-0.25f, 0.25f};
         umbra::VdbMedium m(path, "density", 1.0f, umbra::Transform(), extra);
         (void)m.emission_at(umbra::Vec3(0.5f), 0.5f);
         (void)m.albedo_at(umbra::Vec3(0.5f), 0.5f);
+        (void)m.sigma_t(umbra::Vec3(0.5f), 0.9f);
     } catch (const std::bad_alloc&) {
     } catch (const std::exception&) {
     }

@@ -303,16 +303,17 @@ std::vector<Case> cases() {
                  {"block", "fog"},
                  800,
                  192});
-    c.push_back({"VelocityBlurredVdbCaster",
-                 with_shutter(identity_stage(R"(,
+    c.push_back(
+        {"VelocityBlurredVdbCaster",
+         with_shutter(identity_stage(R"(,
         {"name": "smoke", "medium": {"type": "vdb", "file": ")" +
-                                             write_drifting_smoke(dir) + R"(", "albedo": [0.9, 0.7, 0.5],
+                                     write_drifting_smoke(dir) + R"(", "albedo": [0.9, 0.7, 0.5],
                                      "velocity_grid": "velocity"},
          "transform": [{"scale": 0.8}, {"translate": [0, 0.9, 0]}]})")),
-                 {"smoke"},
-                 {"smoke"},
-                 256,
-                 384});
+         {"smoke"},
+         {"smoke"},
+         256,
+         384});
     {
         // Two lamps, split by light: each split of the block's layer is the identity with the
         // other lamp dark (black keeps its geometry and removes its emission).

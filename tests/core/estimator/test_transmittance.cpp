@@ -178,10 +178,19 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
     extra.velocity_scale = 1;
     extra.shutter = {-0.5f, 0.5f};
     extra.fps = 24;
-    // Scale 1 moves lookups up to ~9 voxels (majorant cells dilated whole); 0.2 by ~2 (each
-    // voxel's reach grown by the shift).
-    for (float scale : {1.0f, 0.2f})
-    for (bool sparse : {false, true}) {
+    // Scale 1 moves lookups up to ~9 voxels (majorant cells dilated whole, dense only: bricks
+    // refuse it); 0.2 by ~2 (each voxel's reach grown by the shift, dense and bricks).
+    extra.velocity_scale = 1;
+    VdbMedium::force_sparse_majorants(true);
+    try {
+        const VdbMedium refused(path, "density", 3.0f, Transform(), extra);
+        ADD_FAILURE() << "bricks with a long velocity shift must be refused";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("at most 8 voxels are supported"), std::string::npos)
+            << e.what();
+    }
+    VdbMedium::force_sparse_majorants(false);
+    for (const auto& [scale, sparse] : {std::pair{1.0f, false}, {0.2f, false}, {0.2f, true}}) {
         extra.velocity_scale = scale;
         VdbMedium::force_sparse_majorants(sparse);
         const VdbMedium vdb(path, "density", 3.0f, Transform::rotate(20, {1, 0, 1}), extra);
@@ -205,8 +214,7 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
                     if (t >= sg.t0 && t <= sg.t1) bound = std::max(bound, sg.sigma_major);
                 ASSERT_LE(st, bound * (1 + 1e-5f))
                     << (sparse ? "bricks" : "dense") << ", scale " << scale << ": ray " << i
-                    << " t " << t << " time "
-                    << time;
+                    << " t " << t << " time " << time;
                 if (st > 0) ++checked;
             }
         }

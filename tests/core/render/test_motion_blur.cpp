@@ -279,8 +279,9 @@ TEST(MotionBlur, BadShuttersAndMovingEmittersAreRefusedWithTheirPath) {
         }
         return std::string();
     };
-    EXPECT_NE(error_of(R"(, "shutter": [0.5, -0.5])", "").find("render.shutter: the shutter closes "
-                                                               "before it opens"),
+    EXPECT_NE(error_of(R"(, "shutter": [0.5, -0.5])", "")
+                  .find("render.shutter: the shutter closes "
+                        "before it opens"),
               std::string::npos);
     EXPECT_NE(error_of(R"(, "shutter": 0.5)", "").find("render.shutter: expected [open, close]"),
               std::string::npos);
