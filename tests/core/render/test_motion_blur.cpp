@@ -179,47 +179,69 @@ std::string write_blob(const std::string& dir, float vx) {
     return dir + "/blob.vdb";
 }
 
-std::string blob_scene(const std::string& vdb, const std::string& render_extra, float dx,
-                       bool velocity, int seed, int spp) {
+// How the blob scene moves within the shutter [0, 0.5] of frame 1: not at all (an instant at
+// sub-frame time `s`), by its velocity grid, by a keyframed transform, or not at all while a
+// keyframed point light moves.
+enum class Blur { Instant, Velocity, Transform, Light };
+
+// The blob moves at 1.2 units per frame (the velocity grid: 28.8 per second at 24 frames per
+// second); the point light at 2.4 units per frame.
+constexpr float kBlobPerFrame = 1.2f, kLightPerFrame = 2.4f;
+
+std::string blob_scene(const std::string& vdb, Blur blur, float s, bool light_moves, int seed,
+                       int spp) {
+    const std::string shutter = blur == Blur::Instant ? "" : R"(, "shutter": [0, 0.5])";
+    std::string blob_xf = R"({"translate": [)" +
+                          std::to_string(light_moves ? 0 : kBlobPerFrame * s) + R"(, 0.55, 0]})";
+    if (blur == Blur::Transform)
+        blob_xf = R"({"keyframes": [{"frame": 1, "value": {"translate": [0, 0.55, 0]}},
+                                    {"frame": 2, "value": {"translate": [)" +
+                  std::to_string(kBlobPerFrame) + R"(, 0.55, 0]}}]})";
+    std::string lamp =
+        R"([)" + std::to_string(-1 + (light_moves ? kLightPerFrame * s : 0)) + R"(, 2, 0.5])";
+    if (blur == Blur::Light)
+        lamp = R"({"keyframes": [{"frame": 1, "value": [-1, 2, 0.5]},
+                                 {"frame": 2, "value": [)" +
+               std::to_string(-1 + kLightPerFrame) + R"(, 2, 0.5]}]})";
     return R"({
       "render": {"resolution": [40, 24], "spp": )" +
-           std::to_string(spp) + R"(, "max_depth": 3, "seed": )" + std::to_string(seed) +
-           render_extra + R"(},
+           std::to_string(spp) + R"(, "max_depth": 3, "seed": )" + std::to_string(seed) + shutter +
+           R"(},
       "camera": {"eye": [0, 0.8, 3.2], "target": [0, 0.4, 0], "fov": 35},
       "objects": [
         {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": [0.7, 0.7, 0.7]},
          "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
         {"name": "blob", "medium": {"type": "vdb", "file": ")" +
            vdb + R"(", "density_scale": 6, "albedo": [0.9, 0.9, 0.9])" +
-           (velocity ? R"(, "velocity_grid": "velocity")" : "") + R"(},
-         "transform": {"translate": [)" +
-           std::to_string(dx) + R"(, 0.55, 0]}}],
-      "lights": [{"type": "directional", "direction": [0.4, -1, -0.3], "irradiance": [3, 3, 3]},
+           (blur == Blur::Velocity ? R"(, "velocity_grid": "velocity")" : "") + R"(},
+         "transform": )" +
+           blob_xf + R"(}],
+      "lights": [{"type": "point", "position": )" +
+           lamp + R"(, "intensity": [12, 12, 12]},
                  {"type": "environment", "radiance": [0.3, 0.35, 0.4]}],
       "shadow_layers": {"casters": ["blob"]}
     })";
 }
 
-// Eulerian blur of a uniform velocity is a translation: averaged over the shutter, it is the
-// average of the blob rendered at each sub-frame position. Both sides are rendered with K
-// independent seeds, so the noise of their difference is measured, not assumed.
-TEST(MotionBlur, VelocityBlurOfABlobEqualsTheAverageOfSubFrameRenders) {
-    const std::string dir = make_temp_dir("velocity_blur");
-    // 1.2 units per frame at 24 frames per second; the shutter [0, 0.5] (not centred, so that
-    // the direction of the motion matters) spans 0.6 units.
-    const float per_frame = 1.2f;
-    const std::string vdb = write_blob(dir, per_frame * 24);
+// A blur over the shutter [0, 0.5] is the average of instants over it: the blurred render
+// against the mean of 16 sub-frame instants (midpoints), each side with K independent seeds so
+// that the noise of their difference is measured, not assumed; in 4 x 4 blocks of the red
+// channel of the main image and of the shadow layer (the scene is grey). Returns the ratio of
+// the summed squared mean differences to their summed variance (near 1 without bias), and the
+// same ratio for the instant at the shutter's opening (a test that can see the motion).
+std::pair<double, double> blur_against_subframes(const std::string& vdb, Blur blur) {
+    const std::string dir = make_temp_dir("blur_subframes");
+    const bool light = blur == Blur::Light;
     constexpr int kSub = 16, kSpp = 256, kSeeds = 4;
     std::vector<Image> blurred, subframes;
     for (int seed = 11; seed < 11 + kSeeds; ++seed) {
-        blurred.push_back(render_image(*scene_from_json(
-            blob_scene(vdb, R"(, "shutter": [0, 0.5])", 0, true, seed, kSpp), dir)));
+        blurred.push_back(
+            render_image(*scene_from_json(blob_scene(vdb, blur, 0, light, seed, kSpp), dir)));
         Image sum;
         for (int i = 0; i < kSub; ++i) {
-            // Density at p and time offset s reads p - v s: the blob stands at v s.
             const float s = 0.5f * (float(i) + 0.5f) / kSub;
             Image one = render_image(*scene_from_json(
-                blob_scene(vdb, "", per_frame * s, false, seed * 100 + i, kSpp / kSub), dir));
+                blob_scene(vdb, Blur::Instant, s, light, seed * 100 + i, kSpp / kSub), dir));
             if (sum.data.empty())
                 sum = one;
             else
@@ -228,16 +250,14 @@ TEST(MotionBlur, VelocityBlurOfABlobEqualsTheAverageOfSubFrameRenders) {
         for (float& f : sum.data) f /= kSub;
         subframes.push_back(sum);
     }
-    const Image still =
-        render_image(*scene_from_json(blob_scene(vdb, "", 0, false, 99, kSpp * kSeeds), dir));
-    // 4 x 4 pixel blocks of the red channel of the main image and of the shadow layer (the
-    // scene is grey: the other channels would repeat them).
+    const Image opening = render_image(
+        *scene_from_json(blob_scene(vdb, Blur::Instant, 0, light, 99, kSpp * kSeeds), dir));
     const int w = blurred[0].width, h = blurred[0].height, nc = blurred[0].channels();
     std::vector<int> channels = {0};
     for (int c = 0; c < nc; ++c)
         if (blurred[0].channel_names[c] == "shadow_blob.R") channels.push_back(c);
-    ASSERT_EQ(channels.size(), 2u);
-    double d2 = 0, var = 0, still_d2 = 0;
+    EXPECT_EQ(channels.size(), 2u);
+    double d2 = 0, var = 0, opening_d2 = 0;
     for (int c : channels)
         for (int by = 0; by < h; by += 4)
             for (int bx = 0; bx < w; bx += 4) {
@@ -256,14 +276,37 @@ TEST(MotionBlur, VelocityBlurOfABlobEqualsTheAverageOfSubFrameRenders) {
                 const MeanError me = mean_error(d);
                 d2 += me.mean * me.mean;
                 var += me.stderr_ * me.stderr_;
-                const double sd = block(still) - ref;
-                still_d2 += sd * sd;
+                const double od = block(opening) - ref;
+                opening_d2 += od * od;
             }
-    // Unbiased, the squared mean differences sum to their variance: a ratio near 1 (measured
-    // over eight sets of seeds: 0.53 to 1.26, mean 0.98).
-    EXPECT_LT(d2 / var, 2.0) << "sum d^2 " << d2 << ", sum var " << var;
-    // And the test sees motion: the still blob is far from the blurred reference.
-    EXPECT_GT(still_d2 / var, 50.0) << "sum d^2 " << still_d2 << ", sum var " << var;
+    return {d2 / var, opening_d2 / var};
+}
+
+// Unbiased, the ratio is near 1: measured for the velocity blur over eight sets of seeds, 0.53
+// to 1.26 (mean 0.98); 2 is the bound. The instant at the opening must be far off (~1000 for
+// the blob, measured), or the test could not see motion at all.
+TEST(MotionBlur, VelocityBlurOfABlobEqualsTheAverageOfSubFrameRenders) {
+    const std::string dir = make_temp_dir("velocity_blur");
+    // The density at p and time offset s reads p - v s: the blob stands at v s, as the instants
+    // put it. The shutter is not centred, so the direction of the motion matters.
+    const auto [ratio, opening] =
+        blur_against_subframes(write_blob(dir, kBlobPerFrame * 24), Blur::Velocity);
+    EXPECT_LT(ratio, 2.0);
+    EXPECT_GT(opening, 50.0);
+}
+
+TEST(MotionBlur, AMediumMovedByItsTransformEqualsTheAverageOfSubFrameRenders) {
+    const std::string dir = make_temp_dir("transform_blur");
+    const auto [ratio, opening] = blur_against_subframes(write_blob(dir, 0), Blur::Transform);
+    EXPECT_LT(ratio, 2.0);
+    EXPECT_GT(opening, 50.0);
+}
+
+TEST(MotionBlur, AMovingPointLightEqualsTheAverageOfSubFrameRenders) {
+    const std::string dir = make_temp_dir("light_blur");
+    const auto [ratio, opening] = blur_against_subframes(write_blob(dir, 0), Blur::Light);
+    EXPECT_LT(ratio, 2.0);
+    EXPECT_GT(opening, 50.0);
 }
 
 TEST(MotionBlur, BadShuttersAndMovingEmittersAreRefusedWithTheirPath) {
