@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "core/media/blackbody.h"
+#include "core/util/bounded_text.h"
 #include "core/util/log.h"
 
 namespace umbra {
@@ -352,9 +353,16 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
             if (!file.hasGrid(name)) {
                 std::string names;
                 for (auto it = file.beginName(); it != file.endName(); ++it)
-                    names += (names.empty() ? "" : ", ") + *it;
-                throw std::runtime_error(path + ": no grid named '" + name +
-                                         "' (grids: " + (names.empty() ? "none" : names) + ")");
+                    if (names.size() > 512) {
+                        names += ", ...";
+                        break;
+                    } else {
+                        names += (names.empty() ? "" : ", ") + *it;
+                    }
+                // A damaged file's names can be of any length: the list is bounded.
+                throw std::runtime_error(
+                    path + ": no grid named '" + bound_text(name, 128) +
+                    "' (grids: " + (names.empty() ? "none" : bound_text(names, 512)) + ")");
             }
             return file.readGrid(name);
         };
@@ -364,7 +372,8 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
             if (!n->empty()) more.push_back({*n, read(*n)});
         file.close();
     } catch (const openvdb::Exception& e) {
-        throw std::runtime_error(path + ": cannot read OpenVDB file: " + e.what());
+        // OpenVDB can put a garbage length's worth of bytes in its message: bounded.
+        throw std::runtime_error(path + ": cannot read OpenVDB file: " + bound_text(e.what()));
     }
     // Float grids, also those stored as half (OpenVDB widens them on read); double grids (some
     // simulation tools and public datasets) are converted once, here.
