@@ -14,18 +14,6 @@ Mat4 Motion::at(float u) const {
     return m;
 }
 
-Vec3 Motion::point(const Mat4& m, const Vec3& p) {
-    return {m(0, 0) * p.x + m(0, 1) * p.y + m(0, 2) * p.z + m(0, 3),
-            m(1, 0) * p.x + m(1, 1) * p.y + m(1, 2) * p.z + m(1, 3),
-            m(2, 0) * p.x + m(2, 1) * p.y + m(2, 2) * p.z + m(2, 3)};
-}
-
-Vec3 Motion::vector(const Mat4& m, const Vec3& v) {
-    return {m(0, 0) * v.x + m(0, 1) * v.y + m(0, 2) * v.z,
-            m(1, 0) * v.x + m(1, 1) * v.y + m(1, 2) * v.z,
-            m(2, 0) * v.x + m(2, 1) * v.y + m(2, 2) * v.z};
-}
-
 Vec3 Motion::normal(const Mat4& m, const Vec3& n) {
     // Columns of the linear part; the cofactor matrix's rows are their pairwise cross products.
     const Vec3 c0(m(0, 0), m(1, 0), m(2, 0)), c1(m(0, 1), m(1, 1), m(2, 1)),

@@ -28,12 +28,13 @@ struct Motion {
 
     // The affine map at shutter position u, interpolated between the neighbouring steps.
     Mat4 at(float u) const;
-    static Vec3 point(const Mat4& m, const Vec3& p);
-    static Vec3 vector(const Mat4& m, const Vec3& v);
+    static Vec3 point(const Mat4& m, const Vec3& p) { return transform_point(m, p); }
+    static Vec3 vector(const Mat4& m, const Vec3& v) { return transform_vector(m, v); }
     // Normals transform by the inverse transpose; its cofactor matrix is the same up to a
     // positive scale (for maps that keep orientation), so no inversion is needed. Not unit.
     static Vec3 normal(const Mat4& m, const Vec3& n);
-    // The inverse of an affine map (its 3x3 part by cofactors, then the translation).
+    // The inverse of an affine map (its 3x3 part by cofactors, then the translation): float and
+    // branch-free for the per-ray uses; invert() in transform.h is the careful one for loading.
     static Mat4 inverse(const Mat4& m);
 
     // Builds the motion of an object whose transform at step k is `at_step[k]`, relative to

@@ -87,16 +87,24 @@ Transform Transform::look_at(const Vec3& eye, const Vec3& target, const Vec3& up
     return Transform(m);
 }
 
+Vec3 transform_point(const Mat4& m, const Vec3& p) {
+    return {m(0, 0) * p.x + m(0, 1) * p.y + m(0, 2) * p.z + m(0, 3),
+            m(1, 0) * p.x + m(1, 1) * p.y + m(1, 2) * p.z + m(1, 3),
+            m(2, 0) * p.x + m(2, 1) * p.y + m(2, 2) * p.z + m(2, 3)};
+}
+
+Vec3 transform_vector(const Mat4& m, const Vec3& v) {
+    return {m(0, 0) * v.x + m(0, 1) * v.y + m(0, 2) * v.z,
+            m(1, 0) * v.x + m(1, 1) * v.y + m(1, 2) * v.z,
+            m(2, 0) * v.x + m(2, 1) * v.y + m(2, 2) * v.z};
+}
+
 Vec3 Transform::point(const Vec3& p) const {
-    return {m_(0, 0) * p.x + m_(0, 1) * p.y + m_(0, 2) * p.z + m_(0, 3),
-            m_(1, 0) * p.x + m_(1, 1) * p.y + m_(1, 2) * p.z + m_(1, 3),
-            m_(2, 0) * p.x + m_(2, 1) * p.y + m_(2, 2) * p.z + m_(2, 3)};
+    return transform_point(m_, p);
 }
 
 Vec3 Transform::vector(const Vec3& v) const {
-    return {m_(0, 0) * v.x + m_(0, 1) * v.y + m_(0, 2) * v.z,
-            m_(1, 0) * v.x + m_(1, 1) * v.y + m_(1, 2) * v.z,
-            m_(2, 0) * v.x + m_(2, 1) * v.y + m_(2, 2) * v.z};
+    return transform_vector(m_, v);
 }
 
 Vec3 Transform::normal(const Vec3& n) const {

@@ -16,6 +16,10 @@ Mat4 operator*(const Mat4& a, const Mat4& b);
 // Returns false if the matrix is singular.
 bool invert(const Mat4& a, Mat4& out);
 
+// The affine map `m` applied to a point and to a vector (the last row is taken as 0 0 0 1).
+Vec3 transform_point(const Mat4& m, const Vec3& p);
+Vec3 transform_vector(const Mat4& m, const Vec3& v);
+
 class Transform {
 public:
     Transform() = default;

@@ -247,10 +247,9 @@ void VdbMedium::Impl::build_majorants() {
     // Trilinear interpolation at x reads the voxels floor(x) and floor(x) + 1 on each axis, so a
     // point in cell c (voxels [4c, 4c + 4) along an axis) reads voxels 4c ... 4c + 4: voxel v
     // bounds cells (v - 1) >> 2 ... v >> 2. Every stored voxel counts, active or not.
-    // A velocity shift of up to two cells is taken here, voxel by voxel; a longer one dilates
-    // the dense grid after, axis by axis (bricks refuse it, above).
-    // A shift of a few voxels is taken voxel by voxel instead (a voxel's reach grows by the
-    // shift, which mostly stays inside its own cell): far tighter for slow smoke.
+    // A velocity shift of up to two cells is taken here, voxel by voxel (a voxel's reach grows
+    // by the shift, which mostly stays inside its own cell: far tighter for slow smoke); a
+    // longer one dilates the dense grid after, cell by cell (bricks refuse it, above).
     const int shift_voxels = blurred() ? int(std::ceil(double(max_shift_voxels))) : 0;
     const bool by_voxel = shift_voxels <= 2 * kBlock;
     const int pad_voxels = by_voxel ? shift_voxels : 0;
