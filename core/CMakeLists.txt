@@ -15,6 +15,7 @@ add_library(umbra_core STATIC
   sampling/sampler.cpp
   sampling/distribution.cpp
   geometry/mesh.cpp
+  geometry/curves.cpp
   geometry/ply_reader.cpp
   geometry/accel.cpp
   materials/bsdf.cpp
@@ -34,6 +35,7 @@ add_library(umbra_core STATIC
   scene/scene_loader.cpp
   scene/sequence.cpp
   scene/scene_assets.cpp
+  scene/instance_file.cpp
   scene/surface_coverage.cpp
   film/filter.cpp
   film/frame_buffer.cpp
@@ -54,6 +56,7 @@ add_library(umbra_core STATIC
   io/png_io.cpp
   io/frame_output.cpp
   io/mapped_file.cpp
+  io/number_lines.cpp
   io/exr_diff.cpp
   job/job_spec.cpp
   job/frame_assembly.cpp

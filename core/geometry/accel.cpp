@@ -110,9 +110,13 @@ struct Accel::Impl {
     struct Geom {
         int object = -1;
         const TriangleMesh* mesh = nullptr;
+        const CurveSet* curves = nullptr;
         Sphere sphere;
         const Motion* motion = nullptr; // moving geometry, or null
+        int instance = -1;              // an instance: its index, and its world-from-object map
+        const Mat4* placement = nullptr;
     };
+    std::vector<RTCScene> prototypes; // instanced geometry's own scenes, released with ours
     std::vector<Geom> geoms;
     std::vector<const TriangleMesh*> meshes;          // per geometry id, for crossing facings
     std::vector<std::unique_ptr<FilterData>> filters; // stable addresses for Embree's user data
@@ -142,6 +146,90 @@ Accel::Accel(bool robust) : impl_(std::make_unique<Impl>()) {
 
 Accel::~Accel() {
     if (impl_->scene) rtcReleaseScene(impl_->scene);
+    for (RTCScene p : impl_->prototypes) rtcReleaseScene(p);
+}
+
+namespace {
+
+RTCGeometry new_triangles(const TriangleMesh& mesh) {
+    RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        vb[3 * i] = mesh.positions[i].x;
+        vb[3 * i + 1] = mesh.positions[i].y;
+        vb[3 * i + 2] = mesh.positions[i].z;
+    }
+    unsigned* ib = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                mesh.triangle_count()));
+    for (size_t i = 0; i < mesh.indices.size(); ++i) ib[i] = mesh.indices[i];
+    return g;
+}
+
+RTCGeometry new_curves(const CurveSet& c) {
+    RTCGeometry g = rtcNewGeometry(shared_device(), c.style == CurveStyle::Flat
+                                                        ? RTC_GEOMETRY_TYPE_FLAT_LINEAR_CURVE
+                                                        : RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE);
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), c.points.size()));
+    for (size_t i = 0; i < c.points.size(); ++i) {
+        vb[4 * i] = c.points[i].p.x;
+        vb[4 * i + 1] = c.points[i].p.y;
+        vb[4 * i + 2] = c.points[i].p.z;
+        vb[4 * i + 3] = c.points[i].radius;
+    }
+    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, sizeof(unsigned), c.segment_count()));
+    for (size_t i = 0; i < c.segment_count(); ++i) ib[i] = c.segment_start[i];
+    return g;
+}
+
+} // namespace
+
+void Accel::place(RTCGeometry proto, const std::vector<Mat4>* instances, int object, int caster,
+                  const SurfaceCoverage* coverage, const TriangleMesh* mesh,
+                  const CurveSet* curves) {
+    impl_->attach_filter(proto, object, caster, coverage);
+    rtcCommitGeometry(proto);
+    if (!instances || instances->empty()) {
+        const unsigned id = rtcAttachGeometry(impl_->scene, proto);
+        rtcReleaseGeometry(proto);
+        Impl::Geom geom;
+        geom.object = object, geom.mesh = mesh, geom.curves = curves;
+        impl_->record(id, geom);
+        return;
+    }
+    RTCScene child = rtcNewScene(shared_device());
+    rtcSetSceneBuildQuality(child, RTC_BUILD_QUALITY_HIGH);
+    rtcAttachGeometry(child, proto);
+    rtcReleaseGeometry(proto);
+    rtcCommitScene(child);
+    impl_->prototypes.push_back(child);
+    for (size_t k = 0; k < instances->size(); ++k) {
+        RTCGeometry inst = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_INSTANCE);
+        rtcSetGeometryInstancedScene(inst, child);
+        // Our Mat4 is row-major with the translation in the last column: its first 12 floats are
+        // Embree's 3x4 row-major form.
+        rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, (*instances)[k].m.data());
+        rtcCommitGeometry(inst);
+        const unsigned id = rtcAttachGeometry(impl_->scene, inst);
+        rtcReleaseGeometry(inst);
+        Impl::Geom geom;
+        geom.object = object, geom.mesh = mesh, geom.curves = curves;
+        geom.instance = int(k), geom.placement = &(*instances)[k];
+        impl_->record(id, geom);
+    }
+}
+
+void Accel::add_instanced_mesh(const TriangleMesh& mesh, const std::vector<Mat4>& instances,
+                               int object, int caster, const SurfaceCoverage* coverage) {
+    place(new_triangles(mesh), &instances, object, caster, coverage, &mesh, nullptr);
+}
+
+void Accel::add_curves(const CurveSet& curves, int object, int caster,
+                       const std::vector<Mat4>* instances) {
+    place(new_curves(curves), instances, object, caster, nullptr, nullptr, &curves);
 }
 
 void Accel::add_mesh(const TriangleMesh& mesh, int object, int caster,
@@ -172,7 +260,7 @@ void Accel::add_mesh(const TriangleMesh& mesh, int object, int caster,
     rtcCommitGeometry(g);
     const unsigned id = rtcAttachGeometry(impl_->scene, g);
     rtcReleaseGeometry(g);
-    impl_->record(id, {object, &mesh, {}, motion});
+    impl_->record(id, {object, &mesh, nullptr, {}, motion});
 }
 
 void Accel::add_sphere(const Sphere& sphere, int object, int caster,
@@ -198,7 +286,7 @@ void Accel::add_sphere(const Sphere& sphere, int object, int caster,
     rtcCommitGeometry(g);
     const unsigned id = rtcAttachGeometry(impl_->scene, g);
     rtcReleaseGeometry(g);
-    impl_->record(id, {object, nullptr, sphere, motion});
+    impl_->record(id, {object, nullptr, nullptr, sphere, motion});
 }
 
 void Accel::commit() {
@@ -235,15 +323,30 @@ bool Accel::intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit,
     rtcIntersect1(impl_->scene, &cc.base, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     hit->t = rh.ray.tfar;
-    const Impl::Geom& g = impl_->geoms[rh.hit.geomID];
+    // An instance's hit names the instance at the top level, its geometry in the prototype.
+    const bool instanced = rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID;
+    const Impl::Geom& g = impl_->geoms[instanced ? rh.hit.instID[0] : rh.hit.geomID];
     hit->object = g.object;
     hit->primitive = rh.hit.primID;
-    if (g.mesh) {
-        const uint32_t* idx = &g.mesh->indices[3 * rh.hit.primID];
-        const Vec3& p0 = g.mesh->positions[idx[0]];
-        const Vec3 n = cross(g.mesh->positions[idx[1]] - p0, g.mesh->positions[idx[2]] - p0);
+    hit->instance = g.instance;
+    if (g.mesh || g.curves) {
+        Vec3 n;
+        if (g.mesh) {
+            const uint32_t* idx = &g.mesh->indices[3 * rh.hit.primID];
+            const Vec3& p0 = g.mesh->positions[idx[0]];
+            n = cross(g.mesh->positions[idx[1]] - p0, g.mesh->positions[idx[2]] - p0);
+        } else if (g.curves->style == CurveStyle::Flat) {
+            // A ribbon turned to face the ray: its normal is the ray's, reversed, in any space.
+            n = -ray.d;
+        } else {
+            // Embree's own normal (in the prototype's space for an instance).
+            n = Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+        }
         // Where the triangle is at the ray's time: its normal moves with the map.
-        hit->ng = normalize(g.motion ? Motion::normal(g.motion->at(ray.time), n) : n);
+        const bool facing = g.curves && g.curves->style == CurveStyle::Flat;
+        if (g.motion && !facing) n = Motion::normal(g.motion->at(ray.time), n);
+        if (g.placement && !facing) n = Motion::normal(*g.placement, n);
+        hit->ng = normalize(n);
     } else {
         const Vec3 c =
             g.motion ? Motion::point(g.motion->at(ray.time), g.sphere.center) : g.sphere.center;

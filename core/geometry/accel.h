@@ -4,8 +4,11 @@
 #include <memory>
 #include <vector>
 
+#include "core/geometry/curves.h"
 #include "core/geometry/mesh.h"
 #include "core/math/motion.h"
+
+struct RTCGeometryTy; // Embree's geometry handle, declared here only for the private helper
 
 namespace umbra {
 
@@ -14,7 +17,8 @@ struct SurfaceHit {
     int object = -1;        // index into Scene::objects
     uint32_t primitive = 0; // triangle index within the object's mesh
     Vec3 ng;                // unit geometric normal, world space
-    float u = 0, v = 0;     // barycentrics (triangles)
+    float u = 0, v = 0;     // barycentrics (triangles); along the segment, across (curves)
+    int instance = -1;      // which instance of an instanced object, or -1
 };
 
 // A ray's crossing of a surface: where, and whether it met the front (counter-clockwise) side.
@@ -52,6 +56,14 @@ public:
     // is at their time.
     void add_mesh(const TriangleMesh& mesh, int object, int caster = -1,
                   const SurfaceCoverage* coverage = nullptr, const Motion* motion = nullptr);
+    // Instanced geometry: built once in its own space and placed by each of `instances` (world
+    // from object; they outlive the Accel), as Embree instances. Hits report the instance; the
+    // caster and coverage are the prototype's, so every instance casts as one object. No motion.
+    void add_instanced_mesh(const TriangleMesh& mesh, const std::vector<Mat4>& instances,
+                            int object, int caster = -1, const SurfaceCoverage* coverage = nullptr);
+    // Curves (round tubes or flat ribbons), placed as they are or by `instances` (non-empty).
+    void add_curves(const CurveSet& curves, int object, int caster = -1,
+                    const std::vector<Mat4>* instances = nullptr);
     void add_sphere(const Sphere& sphere, int object, int caster = -1,
                     const SurfaceCoverage* coverage = nullptr, const Motion* motion = nullptr);
     void commit();
@@ -70,6 +82,9 @@ public:
     void all_crossings(const Ray& ray, float tmin, float tmax, std::vector<Crossing>& out) const;
 
 private:
+    // Attaches a built geometry (RTCGeometry, kept out of this header) as it is or instanced.
+    void place(::RTCGeometryTy* proto, const std::vector<Mat4>* instances, int object, int caster,
+               const SurfaceCoverage* coverage, const TriangleMesh* mesh, const CurveSet* curves);
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

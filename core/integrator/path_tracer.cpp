@@ -27,7 +27,7 @@ PathTracer::PathTracer(const Scene& scene)
     for (size_t m = 0; m < scene.medium_caster.size(); ++m)
         if (scene.medium_caster[m] >= 0) {
             caster_media_ |= uint64_t(1) << m;
-            caster_media_of_[scene.medium_caster[m]] = uint64_t(1) << m;
+            caster_media_of_[scene.medium_caster[m]] |= uint64_t(1) << m; // instances: several
         }
 }
 
@@ -395,8 +395,16 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             if (obj.mesh && !obj.mesh->normals.empty()) {
                 const uint32_t* idx = &obj.mesh->indices[3 * hit.primitive];
                 const float w0 = 1 - hit.u - hit.v;
-                ns = obj.mesh->normals[idx[0]] * w0 + obj.mesh->normals[idx[1]] * hit.u +
-                     obj.mesh->normals[idx[2]] * hit.v;
+                Vec3 n0 = obj.mesh->normals[idx[0]], n1 = obj.mesh->normals[idx[1]],
+                     n2 = obj.mesh->normals[idx[2]];
+                if (hit.instance >= 0) {
+                    // Each corner's normal placed as a mesh written out would have it, then
+                    // interpolated: instances shade as the same objects written out.
+                    const Mat4& m = obj.instances[size_t(hit.instance)];
+                    n0 = normalize(Motion::normal(m, n0)), n1 = normalize(Motion::normal(m, n1));
+                    n2 = normalize(Motion::normal(m, n2));
+                }
+                ns = n0 * w0 + n1 * hit.u + n2 * hit.v;
                 if (obj.motion.moves()) ns = Motion::normal(obj.motion.at(ray.time), ns);
                 ns = normalize(ns);
                 if (dot(ns, n) < 0) ns = -ns;

@@ -20,6 +20,20 @@ ShadingPoint still_shading_point(const SceneObject& obj, const SurfaceHit& hit, 
         sp.dpdv = cross(d, sp.dpdu) * 0.5f;
         return sp;
     }
+    if (obj.curves) {
+        // u runs root to tip along the curve, v across it (0.5 on its axis).
+        const CurveSet& c = *obj.curves;
+        const size_t s = hit.primitive;
+        sp.tex.u = c.segment_u0[s] + c.segment_du[s] * hit.u;
+        sp.tex.v = 0.5f;
+        const Vec3 along = c.points[c.segment_start[s] + 1].p - c.points[c.segment_start[s]].p;
+        const float du = c.segment_du[s] > 0 ? c.segment_du[s] : 1.0f;
+        sp.dpdu = along / du;
+        sp.dpdv = cross(hit.ng, sp.dpdu);
+        const float len = length(sp.dpdu);
+        sp.tex.width = len > 0 ? width / len : 0;
+        return sp;
+    }
     const TriangleMesh& m = *obj.mesh;
     const size_t k = 3 * size_t(hit.primitive);
     const Vec2 t0 = m.uvs[k], t1 = m.uvs[k + 1], t2 = m.uvs[k + 2];
@@ -48,6 +62,24 @@ ShadingPoint still_shading_point(const SceneObject& obj, const SurfaceHit& hit, 
 
 ShadingPoint shading_point(const SceneObject& obj, const SurfaceHit& hit, const Vec3& p,
                            float width, float time) {
+    if (hit.instance >= 0) {
+        // In the prototype's space, then back out through the instance's map.
+        const Mat4& m = obj.instances[size_t(hit.instance)];
+        SurfaceHit local = hit;
+        local.ng = normalize(Motion::normal(obj.instance_inverse[size_t(hit.instance)], hit.ng));
+        // A footprint `width` wide in the world is width / (the instance's mean scale) wide in
+        // the prototype.
+        const float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
+                          m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
+                          m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+        const float scale = std::cbrt(std::fabs(det));
+        ShadingPoint sp = still_shading_point(
+            obj, local, Motion::point(obj.instance_inverse[size_t(hit.instance)], p),
+            scale > 0 ? width / scale : width);
+        sp.dpdu = Motion::vector(m, sp.dpdu);
+        sp.dpdv = Motion::vector(m, sp.dpdv);
+        return sp;
+    }
     if (!obj.motion.moves()) return still_shading_point(obj, hit, p, width);
     const Mat4 m = obj.motion.at(time);
     ShadingPoint sp = still_shading_point(obj, hit, Motion::point(Motion::inverse(m), p), width);

@@ -7,16 +7,6 @@
 namespace umbra {
 namespace {
 
-struct TaggedSegment {
-    float t0, t1, sigma_major;
-    int medium;
-};
-
-// Reused per thread: tracking runs millions of times and must not allocate.
-thread_local std::vector<MajorantSegment> tl_segments;
-thread_local std::vector<TaggedSegment> tl_tagged;
-thread_local std::vector<float> tl_breaks;
-
 // -log(1 - u) / sigma, with 1 - u in (0, 1]: logf costs much less than log1pf, and the
 // precision log1p buys for tiny u does not matter for a free-flight distance.
 float exp_sample(Pcg32& rng, float sigma) {
@@ -47,27 +37,95 @@ struct FreeFlight {
     }
 };
 
-// The majorant segments of every medium in `active` along (tmin, tmax), tagged with their
-// medium, and the sorted distinct distances where any of them starts or ends. False if none.
-// `local[i]` is the ray in medium i's frame (MediumSet::local_ray).
-bool collect_tagged(const std::vector<const Medium*>& media, const Ray* local, float tmin,
-                    float tmax, uint64_t active, std::vector<TaggedSegment>& tagged,
-                    std::vector<float>& breaks) {
-    tagged.clear();
-    for (size_t i = 0; i < media.size(); ++i) {
-        if (!(active >> i & 1)) continue;
-        auto& segs = tl_segments;
-        segs.clear();
-        media[i]->majorants(local[i], tmin, tmax, segs);
-        for (const auto& s : segs) tagged.push_back({s.t0, s.t1, s.sigma_major, int(i)});
+// One medium's majorant segments, pulled a chunk at a time: each refill marches again from
+// where the last chunk ended and stops after a chunk, so a ray that collides early never walks
+// the rest of a large medium, and nothing is sorted.
+struct SegmentCursor {
+    static constexpr int kChunk = 16;
+    const Medium* medium = nullptr;
+    const Ray* ray = nullptr;
+    float tmax = 0, resume = 0;
+    MajorantSegment buf[kChunk];
+    int n = 0, i = 0;
+    bool exhausted = false; // the march has nothing after buf
+    void start(const Medium* m, const Ray* r, float t0, float t1) {
+        medium = m, ray = r, resume = t0, tmax = t1, n = i = 0, exhausted = false;
     }
-    if (tagged.empty()) return false;
-    breaks.clear();
-    for (const auto& s : tagged) breaks.push_back(s.t0), breaks.push_back(s.t1);
-    std::sort(breaks.begin(), breaks.end());
-    breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
-    return true;
-}
+    // The first segment that ends after t, or null when there is none.
+    const MajorantSegment* at(float t) {
+        for (;;) {
+            while (i < n && buf[i].t1 <= t) ++i;
+            if (i < n) return &buf[i];
+            if (exhausted) return nullptr;
+            refill();
+        }
+    }
+    void refill() {
+        n = i = 0;
+        MajorantLambda take([&](const MajorantSegment& s) {
+            if (s.t1 <= s.t0) return true;
+            buf[n++] = s;
+            return n < kChunk;
+        });
+        medium->march(*ray, resume, tmax, take);
+        if (n < kChunk) exhausted = true;
+        if (n > 0) resume = buf[n - 1].t1;
+    }
+};
+
+// The k-way merge of the active media's marches: consecutive pieces of the ray, each with the
+// media whose segments cover it and their majorants.
+class MergedMarch {
+public:
+    void start(const std::vector<const Medium*>& media, const Ray* local, float tmin, float tmax,
+               uint64_t active) {
+        t_ = tmin;
+        k_ = 0;
+        cover_ = 0;
+        for (uint64_t a = active; a; a &= a - 1) {
+            const int m = __builtin_ctzll(a);
+            cursors_[k_].start(media[size_t(m)], &local[m], tmin, tmax);
+            id_[k_++] = m;
+        }
+    }
+    // The next piece [*a, *b) covered by at least one medium; false at the end of the ray.
+    bool next(float* a, float* b) {
+        for (;;) {
+            float end = kInfinity;
+            cover_ = 0;
+            for (int c = 0; c < k_; ++c) {
+                const MajorantSegment* s = cursors_[c].at(t_);
+                if (!s) continue;
+                if (s->t0 <= t_) {
+                    covering_[cover_] = id_[c];
+                    major_[cover_++] = s->sigma_major;
+                    end = std::min(end, s->t1);
+                } else {
+                    end = std::min(end, s->t0);
+                }
+            }
+            if (end == kInfinity) return false;
+            const float from = t_;
+            t_ = end;
+            if (cover_ > 0) {
+                *a = from, *b = end;
+                return true;
+            }
+        }
+    }
+    int cover_count() const { return cover_; }
+    int covering(int i) const { return covering_[i]; }
+    float majorant(int i) const { return major_[i]; }
+
+private:
+    SegmentCursor cursors_[64];
+    int id_[64];
+    int k_ = 0;
+    float t_ = 0;
+    int covering_[64];
+    float major_[64];
+    int cover_ = 0;
+};
 
 thread_local Ray tl_local[64];
 
@@ -92,6 +150,17 @@ MediumSet::MediumSet(std::vector<const Medium*> media, std::vector<Motion> motio
             b = all;
         }
         bounds_.push_back(b);
+        // A placement that does not change over the shutter (an instance): inverted once.
+        fixed_inverse_.emplace_back();
+        if (motion_[i].moves() &&
+            std::all_of(motion_[i].steps.begin(), motion_[i].steps.end(),
+                        [&](const Mat4& s) { return s.m == motion_[i].steps[0].m; })) {
+            fixed_ |= uint64_t(1) << i;
+            Mat4 inv;
+            if (!invert(motion_[i].steps[0], inv))
+                throw std::invalid_argument("a medium's placement is singular");
+            fixed_inverse_.back() = inv;
+        }
         chromatic_ = chromatic_ || m->chromatic();
         emissive_ = emissive_ || m->emissive;
     }
@@ -99,6 +168,10 @@ MediumSet::MediumSet(std::vector<const Medium*> media, std::vector<Motion> motio
 
 Ray MediumSet::local_ray(int m, const Ray& ray) const {
     if (!(moving_ >> m & 1)) return ray;
+    if (fixed_ >> m & 1) {
+        const Mat4& inv = fixed_inverse_[size_t(m)];
+        return {Motion::point(inv, ray.o), Motion::vector(inv, ray.d), ray.time};
+    }
     const Mat4 inv = Motion::inverse(motion_[size_t(m)].at(ray.time));
     return {Motion::point(inv, ray.o), Motion::vector(inv, ray.d), ray.time};
 }
@@ -156,30 +229,26 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
         med.march(local, tmin, tmax, track);
         return ev;
     }
-    // Several media: split the ray at every segment end; within each piece the combined
-    // majorant is the sum of the segments covering it.
-    auto& tagged = tl_tagged;
-    auto& breaks = tl_breaks;
+    // Several media: the k-way merge of their marches; within each piece the combined majorant
+    // is the sum of the segments covering it.
     const Ray* local = local_rays(*this, ray, active);
-    if (!collect_tagged(media_, local, tmin, tmax, active, tagged, breaks)) return ev;
+    thread_local MergedMarch merged;
+    merged.start(media_, local, tmin, tmax, active);
     FreeFlight flight(rng);
-    for (size_t b = 0; b + 1 < breaks.size(); ++b) {
-        const float a = breaks[b], e = breaks[b + 1];
-        const float mid = 0.5f * (a + e);
+    float a, e;
+    while (merged.next(&a, &e)) {
         float major = 0;
-        for (const auto& s : tagged)
-            if (s.t0 <= mid && mid < s.t1) major += s.sigma_major;
-        if (major <= 0) continue;
+        for (int c = 0; c < merged.cover_count(); ++c) major += merged.majorant(c);
         const bool more = flight.walk(a, e, major, rng, [&](float t) {
             float u = rng.uniform() * major;
-            for (const auto& s : tagged) {
-                if (!(s.t0 <= mid && mid < s.t1)) continue;
+            for (int c = 0; c < merged.cover_count(); ++c) {
+                const int m = merged.covering(c);
                 ++stats.density_lookups;
-                const float st = media_[s.medium]->sigma_t(local[s.medium].at(t), ray.time);
+                const float st = media_[size_t(m)]->sigma_t(local[m].at(t), ray.time);
                 if (u < st) {
                     ev.collided = true;
                     ev.t = t;
-                    ev.medium = s.medium;
+                    ev.medium = m;
                     return false;
                 }
                 u -= st;
@@ -195,10 +264,9 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
                                      Pcg32& rng, TrackingStats& stats, SpectralTrack* spectral,
                                      EmissionGather* emission) const {
     MediumEvent ev;
-    auto& tagged = tl_tagged;
-    auto& breaks = tl_breaks;
     const Ray* local = local_rays(*this, ray, active);
-    if (!collect_tagged(media_, local, tmin, tmax, active, tagged, breaks)) return ev;
+    thread_local MergedMarch merged;
+    merged.start(media_, local, tmin, tmax, active);
 
     // Free flights sample the hero channel's combined majorant; every other channel's
     // measurement and pdf change by the same factor (tracking.h), accumulated in `factor`.
@@ -211,12 +279,11 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
             factor *= Rgb(std::exp(-d.x * dist), std::exp(-d.y * dist), std::exp(-d.z * dist));
     };
     FreeFlight flight(rng);
-    for (size_t b = 0; b + 1 < breaks.size(); ++b) {
-        const float a = breaks[b], e = breaks[b + 1];
-        const float mid = 0.5f * (a + e);
+    float a, e;
+    while (merged.next(&a, &e)) {
         Rgb major(0.0f);
-        for (const auto& s : tagged)
-            if (s.t0 <= mid && mid < s.t1) major += media_[s.medium]->chroma * s.sigma_major;
+        for (int c = 0; c < merged.cover_count(); ++c)
+            major += media_[size_t(merged.covering(c))]->chroma * merged.majorant(c);
         if (is_black(major)) continue;
         float t_prev = a;
         const bool more = major[h] <= 0 || flight.walk(a, e, major[h], rng, [&](float t) {
@@ -226,25 +293,25 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
                 // The tentative collision, of density major[c] under hero c, also samples the
                 // emission at p.
                 const float m = mean(r_path * factor * major) / major[h];
-                for (const auto& s : tagged) {
-                    const Medium& med = *media_[s.medium];
-                    if (!med.emissive || !(s.t0 <= mid && mid < s.t1)) continue;
-                    const Rgb le = med.emission_at(local[s.medium].at(t), ray.time);
-                    if (!is_black(le) && m > 0)
-                        emission->add(s.medium, factor * le / (major[h] * m));
+                for (int c = 0; c < merged.cover_count(); ++c) {
+                    const int mi = merged.covering(c);
+                    const Medium& med = *media_[size_t(mi)];
+                    if (!med.emissive) continue;
+                    const Rgb le = med.emission_at(local[mi].at(t), ray.time);
+                    if (!is_black(le) && m > 0) emission->add(mi, factor * le / (major[h] * m));
                 }
             }
             float u = rng.uniform() * major[h];
             Rgb null = major;
-            for (const auto& s : tagged) {
-                if (!(s.t0 <= mid && mid < s.t1)) continue;
+            for (int c = 0; c < merged.cover_count(); ++c) {
+                const int mi = merged.covering(c);
                 ++stats.density_lookups;
-                const Medium& med = *media_[s.medium];
-                const Rgb st = med.chroma * med.sigma_t(local[s.medium].at(t), ray.time);
+                const Medium& med = *media_[size_t(mi)];
+                const Rgb st = med.chroma * med.sigma_t(local[mi].at(t), ray.time);
                 if (u < st[h]) {
                     ev.collided = true;
                     ev.t = t;
-                    ev.medium = s.medium;
+                    ev.medium = mi;
                     factor *= med.chroma / med.chroma[h];
                     return false;
                 }

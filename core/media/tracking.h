@@ -46,9 +46,10 @@ struct EmissionGather {
 
 class MediumSet {
 public:
-    // Media are owned by the scene; the set only indexes them. `motion` (empty, or one per
-    // medium) moves media within the shutter: the set looks them up where they were at the
-    // ray's time, by taking the ray into the medium as built for the frame.
+    // Media are owned by the scene; the set only indexes them (one medium may be listed several
+    // times: instances). `motion` (empty, or one per medium) places and moves media within the
+    // shutter: the set looks them up where they are at the ray's time, by taking the ray into
+    // the medium as built.
     explicit MediumSet(std::vector<const Medium*> media, std::vector<Motion> motion = {});
     size_t size() const { return media_.size(); }
     const Medium& medium(int i) const { return *media_[i]; }
@@ -86,7 +87,8 @@ private:
 
     std::vector<const Medium*> media_;
     std::vector<Motion> motion_;
-    uint64_t moving_ = 0;
+    uint64_t moving_ = 0, fixed_ = 0; // fixed: placed, the same over the shutter
+    std::vector<Mat4> fixed_inverse_;
     std::vector<Bounds3> bounds_; // world bounds over the whole shutter
     bool chromatic_ = false, emissive_ = false;
 };

@@ -31,6 +31,26 @@ void Scene::update_layer_layout() {
                     shadow_layers.disabled_layers, int(split_names.size()));
 }
 
+namespace {
+bool is_identity(const Mat4& m) {
+    return m.m == Mat4().m;
+}
+} // namespace
+
+Motion Scene::medium_motion(size_t m) const {
+    const Motion& own = objects[size_t(medium_object[m])].motion;
+    const Mat4& share = m < medium_share.size() ? medium_share[m] : Mat4();
+    const Mat4& inst = m < medium_instance.size() ? medium_instance[m] : Mat4();
+    if (is_identity(share) && is_identity(inst)) return own;
+    // World at step k = instance * (the object's motion at k) * share (scene.h).
+    Motion out;
+    if (own.moves())
+        for (const Mat4& step : own.steps) out.steps.push_back(inst * step * share);
+    else
+        out.steps = {inst * share, inst * share};
+    return out;
+}
+
 void Scene::finalize() {
     for (SceneObject& o : objects) o.caster = -1;
     for (size_t c = 0; c < shadow_layers.casters.size(); ++c)
@@ -45,7 +65,11 @@ void Scene::finalize() {
             coverages.push_back(std::make_unique<MaterialCoverage>(*this, int(i)));
             coverage = coverages.back().get();
         }
-        if (o.is_sphere)
+        if (o.curves)
+            accel->add_curves(*o.curves, int(i), o.caster, o.instanced() ? &o.instances : nullptr);
+        else if (o.instanced())
+            accel->add_instanced_mesh(*o.mesh, o.instances, int(i), o.caster, coverage);
+        else if (o.is_sphere)
             accel->add_sphere(o.sphere, int(i), o.caster, coverage, &o.motion);
         else
             accel->add_mesh(*o.mesh, int(i), o.caster, coverage, &o.motion);
@@ -56,7 +80,7 @@ void Scene::finalize() {
             (m.type == MaterialType::Emission || m.type == MaterialType::Principled) &&
             !is_black(m.emission) &&
             !has_input(material_textures[o.material], MaterialInput::Emission);
-        if (emits && !o.is_sphere) {
+        if (emits && o.mesh) { // the loader refuses emissive spheres, curves and instances
             Light l;
             l.type = LightType::Area;
             l.name = o.name;
@@ -84,7 +108,7 @@ void Scene::finalize() {
     std::vector<Motion> motion;
     for (size_t m = 0; m < media.size(); ++m) {
         ms.push_back(media[m].get());
-        motion.push_back(objects[medium_object[m]].motion);
+        motion.push_back(medium_motion(m));
     }
     medium_set = std::make_unique<MediumSet>(std::move(ms), std::move(motion));
     environment = -1;

@@ -59,9 +59,15 @@ enum class ObjectKind { Surface, Medium };
 struct SceneObject {
     std::string name;
     ObjectKind kind = ObjectKind::Surface;
-    int material = -1;                  // surfaces
-    int medium = -1;                    // media: index into Scene::media
-    std::unique_ptr<TriangleMesh> mesh; // triangle surfaces (world space)
+    int material = -1; // surfaces
+    int medium = -1;   // media: index into Scene::media (an instanced medium's first instance)
+    // Triangle surfaces and curves, in world space; for an instanced object, in the space its
+    // instances place (the object's own transform already applied).
+    std::unique_ptr<TriangleMesh> mesh;
+    std::unique_ptr<CurveSet> curves;
+    // Instances: world from object, and back. Empty: the object stands once, as it is.
+    std::vector<Mat4> instances, instance_inverse;
+    bool instanced() const { return !instances.empty(); }
     bool is_sphere = false;
     Sphere sphere;
     int area_light = -1;  // index into Scene::lights for emissive surfaces
@@ -84,8 +90,13 @@ struct Scene {
     std::vector<std::vector<TextureBinding>> material_textures; // per material; empty: none
     std::vector<SceneTexture> textures;
     std::vector<SceneObject> objects;
-    std::vector<std::unique_ptr<Medium>> media;
+    // One entry per placed medium: an instanced medium has one per instance, all sharing it,
+    // and objects using the same VDB with the same settings share one too.
+    std::vector<std::shared_ptr<Medium>> media;
     std::vector<int> medium_object; // media index -> object index
+    // Per entry: the map from the shared medium as built to its object's placement, then the
+    // instance's (world from object). Identity for a medium of its own.
+    std::vector<Mat4> medium_share, medium_instance;
     std::vector<Light> lights;
     int environment = -1; // index into lights, or -1 (black)
     // Declared before the accel, which holds pointers to them: destroyed after it.
@@ -109,6 +120,9 @@ struct Scene {
     }
 
     int find_object(const std::string& name) const;
+    // Medium entry m's motion for the medium set: its placement (medium_share, medium_instance)
+    // composed with its object's motion.
+    Motion medium_motion(size_t m) const;
     // Builds the Embree scene, area-light tables and the medium set. Called once after loading.
     void finalize();
 };

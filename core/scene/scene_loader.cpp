@@ -7,8 +7,10 @@
 #include <map>
 #include <sstream>
 
+#include "core/media/black_medium.h"
 #include "core/media/homogeneous_medium.h"
 #include "core/media/vdb_medium.h"
+#include "core/scene/instance_file.h"
 #include "core/scene/scene_assets.h"
 #include "core/scene/sequence.h"
 
@@ -17,6 +19,9 @@ namespace {
 
 // A damaged file can make a reader ask for any amount of memory; under a memory limit
 // (umbra-validate, umbra-worker --max-memory) that ends here, with the file named.
+// Instances per object: 4 M transforms are some 500 MB with their inverses.
+constexpr size_t kMaxInstances = size_t(1) << 22;
+
 constexpr const char* kOutOfMemory =
     "out of memory reading this file (the process's memory limit was reached: the file is "
     "damaged or too large)";
@@ -96,6 +101,11 @@ private:
     int open_texture(const JsonNode& file);
     std::map<std::string, int> texture_index_; // resolved path -> Scene::textures
     void read_object(const JsonNode& n);
+    std::vector<Transform> read_instances(const JsonNode& n);
+    // VDB media already loaded, by file and settings: objects that use the same grids with the
+    // same settings share one copy (docs/scene-format.md, "Instances"), placed by the
+    // object's transform relative to the one it was built with.
+    std::map<std::string, std::pair<std::shared_ptr<Medium>, Transform>> loaded_vdbs_;
     void read_light(const JsonNode& n);
     void read_shadow_layers(const JsonNode& n);
     void apply_edits();
@@ -513,8 +523,31 @@ float read_extinction(const JsonNode& m, const char* key, Rgb* chroma, Rgb* albe
 
 } // namespace
 
+std::vector<Transform> Loader::read_instances(const JsonNode& n) {
+    std::vector<Transform> out;
+    if (n.is_object()) {
+        n.allow({"file"});
+        const std::string file = resolve(n.at("file"));
+        try {
+            out = load_instance_file(file, kMaxInstances);
+        } catch (const std::runtime_error& e) {
+            n.at("file").fail(e.what());
+        } catch (const std::bad_alloc&) {
+            n.at("file").fail(file + ": " + kOutOfMemory);
+        }
+        return out;
+    }
+    if (!n.is_array())
+        n.fail("expected an array of transforms or {\"file\": ...} (an instance file)");
+    if (n.size() == 0) n.fail("no instances");
+    if (n.size() > kMaxInstances)
+        n.fail("more than " + std::to_string(kMaxInstances) + " instances");
+    for (size_t i = 0; i < n.size(); ++i) out.push_back(read_transform(n[i]));
+    return out;
+}
+
 void Loader::read_object(const JsonNode& n) {
-    n.allow({"name", "shape", "material", "medium", "transform", "visible_to_camera"});
+    n.allow({"name", "shape", "material", "medium", "transform", "visible_to_camera", "instances"});
     SceneObject o;
     o.visible_to_camera = n.boolean_or("visible_to_camera", true);
     o.name = n.at("name").string();
@@ -538,6 +571,12 @@ void Loader::read_object(const JsonNode& n) {
     }
     if (n.has("shape") == n.has("medium"))
         n.fail("an object has exactly one of 'shape' or 'medium'");
+    const std::vector<Transform> instances =
+        n.has("instances") ? read_instances(n.at("instances")) : std::vector<Transform>{};
+    for (const Transform& t : instances) {
+        o.instances.push_back(t.matrix());
+        o.instance_inverse.push_back(t.inverse().matrix());
+    }
 
     if (auto sh = n.get("shape")) {
         o.kind = ObjectKind::Surface;
@@ -558,6 +597,28 @@ void Loader::read_object(const JsonNode& n) {
             } catch (const std::bad_alloc&) {
                 sh->at("file").fail(file + ": " + kOutOfMemory);
             }
+        } else if (type == "curves") {
+            sh->allow({"type", "file", "style"});
+            const std::string style = sh->string_or("style", "round");
+            if (style != "round" && style != "flat")
+                sh->at("style").fail("unknown curve style '" + style + "'; allowed: round, flat");
+            const std::string file = resolve(sh->at("file"));
+            try {
+                o.curves = std::make_unique<CurveSet>(
+                    load_curves_file(file, style == "flat" ? CurveStyle::Flat : CurveStyle::Round));
+            } catch (const std::runtime_error& e) {
+                sh->at("file").fail(e.what());
+            } catch (const std::bad_alloc&) {
+                sh->at("file").fail(file + ": " + kOutOfMemory);
+            }
+            o.curves->transform(xf);
+            const Material& mat = scene_->materials[size_t(o.material)];
+            if (!is_black(mat.emission)) n.at("material").fail("curves cannot be emissive");
+            if (mat.alpha < 1 ||
+                has_input(scene_->material_textures[size_t(o.material)], MaterialInput::Alpha))
+                n.at("material").fail("curves cannot be cut out (alpha); thin them instead");
+            if (o.motion.moves())
+                n.at("transform").fail("curves cannot move within the shutter (not supported)");
         } else if (type == "sphere") {
             sh->allow({"type", "radius", "center"});
             float s = 1;
@@ -574,7 +635,17 @@ void Loader::read_object(const JsonNode& n) {
                 n.at("material").fail("emissive spheres are not supported; use a mesh");
         } else {
             sh->at("type").fail("unknown shape type '" + type +
-                                "'; allowed: quad, box, sphere, mesh");
+                                "'; allowed: quad, box, sphere, mesh, curves");
+        }
+        if (o.instanced()) {
+            if (o.is_sphere) sh->at("type").fail("a sphere cannot be instanced; instance a mesh");
+            if (!is_black(scene_->materials[size_t(o.material)].emission))
+                n.at("material")
+                    .fail("an instanced object cannot be emissive (its light would be sampled "
+                          "once per instance); write the emitters out");
+            if (o.motion.moves())
+                n.at("transform")
+                    .fail("an instanced surface cannot move within the shutter (not supported)");
         }
         if (o.motion.moves() && !is_black(scene_->materials[o.material].emission))
             // Light sampling would need the emitter's area and triangles at every time.
@@ -593,7 +664,18 @@ void Loader::read_object(const JsonNode& n) {
         o.kind = ObjectKind::Medium;
         const std::string type = m.at("type").string();
         std::unique_ptr<Medium> med;
-        if (type == "homogeneous") {
+        std::shared_ptr<Medium> shared;
+        Mat4 share; // maps the shared medium as built to this object's placement
+        if (type == "vdb" && m.has("file") && m.at("file").is_string()) {
+            const std::string key = asset_name(m.at("file")) + "\n" + m.raw().dump();
+            if (const auto it = loaded_vdbs_.find(key); it != loaded_vdbs_.end()) {
+                shared = it->second.first;
+                share = (xf * it->second.second.inverse()).matrix();
+            }
+        }
+        if (shared) {
+            // The same grids with the same settings: loaded once.
+        } else if (type == "homogeneous") {
             m.allow({"type", "density", "sigma_a", "sigma_s", "albedo", "g", "bounds"});
             Rgb chroma(1.0f), albedo(1.0f);
             const float sigma_t = read_extinction(m, "density", &chroma, &albedo);
@@ -675,10 +757,25 @@ void Loader::read_object(const JsonNode& n) {
         } else {
             m.at("type").fail("unknown medium type '" + type + "'; allowed: homogeneous, vdb");
         }
-        med->g = float(m.number_or("g", 0, -0.99, 0.99));
+        if (!shared) {
+            med->g = float(m.number_or("g", 0, -0.99, 0.99));
+            shared = std::move(med);
+            if (type == "vdb")
+                loaded_vdbs_[asset_name(m.at("file")) + "\n" + m.raw().dump()] = {shared, xf};
+        }
         o.medium = int(scene_->media.size());
-        scene_->media.push_back(std::move(med));
-        scene_->medium_object.push_back(int(scene_->objects.size()));
+        // One entry per instance, all sharing the medium.
+        const size_t count = o.instanced() ? o.instances.size() : 1;
+        if (scene_->media.size() + count > 64)
+            (o.instanced() ? n.at("instances") : n)
+                .fail("a scene has at most 64 media, each instance of a medium counting as one (" +
+                      std::to_string(scene_->media.size() + count) + " here)");
+        for (size_t k = 0; k < count; ++k) {
+            scene_->media.push_back(shared);
+            scene_->medium_object.push_back(int(scene_->objects.size()));
+            scene_->medium_share.push_back(share);
+            scene_->medium_instance.push_back(o.instanced() ? o.instances[k] : Mat4());
+        }
     }
     scene_->objects.push_back(std::move(o));
     ++object_index_;
@@ -861,7 +958,8 @@ void Loader::apply_edits() {
         return i;
     };
     for (const std::string& name : edits_.black) {
-        SceneObject& o = scene_->objects[find(name, "--black")];
+        const int index = find(name, "--black");
+        SceneObject& o = scene_->objects[size_t(index)];
         if (o.kind == ObjectKind::Surface) {
             // Purely absorbing: no reflection, no emission; it still occludes, with its own
             // coverage (alpha and alpha texture), so a cut-out stays cut out.
@@ -874,20 +972,25 @@ void Loader::apply_edits() {
                 if (b.input == MaterialInput::Alpha) coverage.push_back(b);
             o.material = add_material(black, std::move(coverage));
         } else {
-            // sigma_s = 0, same sigma_t, and no emission: black, not removed.
-            scene_->media[o.medium]->albedo = Rgb(0.0f);
-            scene_->media[o.medium]->emissive = false;
+            // sigma_s = 0, same sigma_t, and no emission: black, not removed. A view, since
+            // the medium may be shared with objects that stay as they are.
+            for (size_t m = 0; m < scene_->media.size(); ++m)
+                if (scene_->medium_object[m] == index)
+                    scene_->media[m] = std::make_shared<BlackMedium>(scene_->media[m]);
         }
     }
     for (const std::string& name : edits_.remove) {
         const int i = find(name, "--remove");
         const SceneObject& o = scene_->objects[i];
         if (o.kind == ObjectKind::Medium) {
-            const int m = o.medium;
-            scene_->media.erase(scene_->media.begin() + m);
-            scene_->medium_object.erase(scene_->medium_object.begin() + m);
-            for (SceneObject& other : scene_->objects)
-                if (other.medium > m) --other.medium;
+            // Every instance's entry goes; the others' first entries are found again below.
+            for (size_t m = scene_->media.size(); m-- > 0;) {
+                if (scene_->medium_object[m] != i) continue;
+                scene_->media.erase(scene_->media.begin() + long(m));
+                scene_->medium_object.erase(scene_->medium_object.begin() + long(m));
+                scene_->medium_share.erase(scene_->medium_share.begin() + long(m));
+                scene_->medium_instance.erase(scene_->medium_instance.begin() + long(m));
+            }
         }
         scene_->objects.erase(scene_->objects.begin() + i);
         // A removed object is no caster any more: `--remove smoke` is the reference render.
@@ -896,6 +999,9 @@ void Loader::apply_edits() {
         std::erase_if(no_self_shadow_names_, [&](const auto& c) { return c.first == name; });
         for (int& mo : scene_->medium_object)
             if (mo > i) --mo;
+        for (SceneObject& other : scene_->objects) other.medium = -1;
+        for (size_t m = scene_->media.size(); m-- > 0;)
+            scene_->objects[size_t(scene_->medium_object[m])].medium = int(m);
     }
     if (edits_.override_casters) {
         casters_.clear();

@@ -1,7 +1,8 @@
 # libFuzzer targets (UMBRA_FUZZ=ON, clang): every parser of bytes from outside — the scene
-# parser, the tile decoder, and the asset readers (PLY, OBJ, OpenVDB, environment EXR, textures).
+# parser, the tile decoder, and the asset readers (PLY, OBJ, OpenVDB, environment EXR, textures,
+# instance lists and curves).
 foreach(target fuzz_scene_parser fuzz_tile_decoder fuzz_ply_reader fuzz_obj_loader
-               fuzz_vdb_loader fuzz_exr_environment fuzz_texture)
+               fuzz_vdb_loader fuzz_exr_environment fuzz_texture fuzz_instances_curves)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE umbra_core)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)

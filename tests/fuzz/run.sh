@@ -18,7 +18,8 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-allocator_may_return_null=1}
 # library's behaviour, which the farm contains by reading assets only in limit-bound processes
 # (umbra-validate, umbra-worker --max-memory). Run it with FUZZ_TARGETS=all (docs/reliability.md).
 TARGETS="fuzz_scene_parser:scene:65536 fuzz_tile_decoder:tile:65536 fuzz_ply_reader:ply:65536
-         fuzz_obj_loader:obj:65536 fuzz_exr_environment:exr:65536 fuzz_texture:texture:65536"
+         fuzz_obj_loader:obj:65536 fuzz_exr_environment:exr:65536 fuzz_texture:texture:65536
+         fuzz_instances_curves:numbers:16384"
 if [ "${FUZZ_TARGETS:-}" = all ]; then TARGETS="$TARGETS fuzz_vdb_loader:vdb:131072"; fi
 for entry in $TARGETS; do
   IFS=: read -r target corpus max_len <<<"$entry"

@@ -314,6 +314,29 @@ std::vector<Case> cases() {
          {"smoke"},
          256,
          384});
+    // Instanced casters (docs/scene-format.md, "Instances"): every instance of an object casts
+    // as that one object, so its layer is the scene with and without all of them.
+    const std::string instanced = R"(,
+        {"name": "blocks", "shape": {"type": "box"}, "material": {"type": "diffuse", "albedo": [0.3, 0.6, 0.5]},
+         "transform": {"scale": [0.15, 0.1, 0.15]},
+         "instances": [{"translate": [-0.4, 0.7, 0]},
+                       [{"scale": [1, 2, 0.5]}, {"rotate": {"axis": [0, 1, 1], "angle": 40}}, {"translate": [0.3, 0.9, 0.2]}]]},
+        {"name": "smoke", "medium": {"type": "vdb", "file": ")" +
+                                  write_smoke(dir) + R"(", "albedo": [0.9, 0.7, 0.5]},
+         "transform": {"scale": 0.5},
+         "instances": [{"translate": [0.3, 1.0, -0.3]}, [{"scale": [1.2, 0.8, 1]}, {"translate": [-0.4, 0.8, 0]}]]})";
+    c.push_back({"InstancedMeshCaster",
+                 identity_stage(instanced),
+                 {"blocks", "smoke"},
+                 {"blocks"},
+                 256,
+                 96});
+    c.push_back({"InstancedMediumCaster",
+                 identity_stage(instanced),
+                 {"blocks", "smoke"},
+                 {"smoke"},
+                 768,
+                 384});
     {
         // Two lamps, split by light: each split of the block's layer is the identity with the
         // other lamp dark (black keeps its geometry and removes its emission).
@@ -386,7 +409,8 @@ INSTANTIATE_TEST_SUITE_P(
                                          "EmissiveVdbCaster", "ChromaticFogCaster",
                                          "AlphaCardCaster", "MaxDepthOne", "MaxDepthOneMutual",
                                          "MaxDepthTwo", "SplitByLight", "MovingCasters",
-                                         "VelocityBlurredVdbCaster"),
+                                         "VelocityBlurredVdbCaster", "InstancedMeshCaster",
+                                         "InstancedMediumCaster"),
                        ::testing::Bool()),
     case_name);
 
