@@ -1,6 +1,7 @@
 #include "core/media/homogeneous_medium.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <map>
 #include <tuple>
@@ -27,8 +28,15 @@ void HomogeneousBoxMedium::march(const Ray& ray, float tmin, float tmax,
     if (unit.intersect(local, t0, t1) && t1 > t0 && sigma_t_ > 0) visitor.visit({t0, t1, sigma_t_});
 }
 
+namespace {
+uint64_t next_id() {
+    static std::atomic<uint64_t> n{1};
+    return n++;
+}
+} // namespace
+
 HomogeneousMeshMedium::HomogeneousMeshMedium(float sigma_t, TriangleMesh mesh)
-    : sigma_t_(sigma_t), mesh_(std::make_unique<TriangleMesh>(std::move(mesh))),
+    : sigma_t_(sigma_t), id_(next_id()), mesh_(std::make_unique<TriangleMesh>(std::move(mesh))),
       accel_(std::make_unique<Accel>(true)) {
     accel_->add_mesh(*mesh_, 0);
     accel_->commit();
@@ -43,20 +51,39 @@ void HomogeneousMeshMedium::march(const Ray& ray, float tmin, float tmax,
     float b0 = tmin, b1 = kInfinity;
     if (!bounds_.intersect(ray, b0, b1)) return;
     b1 = std::nextafter(b1, kInfinity); // a crossing on the bounds themselves is kept
+    // The crossings of the last ray marched, per thread: the medium set's merge marches a ray
+    // again from where it stopped (tracking.cpp), and that must not enumerate them again.
+    struct Cache {
+        uint64_t owner = 0;
+        Vec3 o, d;
+        float from = 0;
+        std::vector<float> crossings; // deduplicated, increasing, all > from
+    };
+    thread_local Cache cache;
     thread_local std::vector<Crossing> hits;
     thread_local std::vector<float> crossings;
-    accel_->all_crossings(ray, tmin, b1, hits);
-    // All crossings from tmin on: their parity tells whether the ray starts inside. Hits of the
-    // same facing at (nearly) the same t are one crossing (a ray through an edge shared by two
-    // triangles); hits of opposite facing are two (a ray grazing a silhouette edge goes in and
-    // out), so merging them would flip the parity.
-    crossings.clear();
-    for (size_t i = 0; i < hits.size(); ++i) {
-        bool duplicate = false;
-        for (size_t j = i; j-- > 0 && hits[i].t - hits[j].t <= 1e-6f * (1 + std::fabs(hits[i].t));)
-            if (hits[j].front == hits[i].front) duplicate = true;
-        if (!duplicate) crossings.push_back(hits[i].t);
+    auto same = [](const Vec3& a, const Vec3& b) { return a.x == b.x && a.y == b.y && a.z == b.z; };
+    if (!(cache.owner == id_ && same(cache.o, ray.o) && same(cache.d, ray.d) &&
+          tmin >= cache.from)) {
+        accel_->all_crossings(ray, tmin, b1, hits);
+        // All crossings from tmin on: their parity tells whether the ray starts inside. Hits of
+        // the same facing at (nearly) the same t are one crossing (a ray through an edge shared
+        // by two triangles); hits of opposite facing are two (a ray grazing a silhouette edge
+        // goes in and out), so merging them would flip the parity.
+        cache.crossings.clear();
+        for (size_t i = 0; i < hits.size(); ++i) {
+            bool duplicate = false;
+            for (size_t j = i;
+                 j-- > 0 && hits[i].t - hits[j].t <= 1e-6f * (1 + std::fabs(hits[i].t));)
+                if (hits[j].front == hits[i].front) duplicate = true;
+            if (!duplicate) cache.crossings.push_back(hits[i].t);
+        }
+        cache.owner = id_, cache.o = ray.o, cache.d = ray.d, cache.from = tmin;
     }
+    // Those after tmin (a march resumed at a crossing starts just past it).
+    crossings.clear();
+    for (float t : cache.crossings)
+        if (t > tmin || (t == tmin && tmin == cache.from)) crossings.push_back(t);
     const int n = int(crossings.size());
     bool inside = (n % 2) == 1;
     float start = tmin;

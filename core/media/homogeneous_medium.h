@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 #include <memory>
 
 #include "core/geometry/accel.h"
@@ -33,6 +34,7 @@ public:
 
 private:
     float sigma_t_;
+    uint64_t id_; // unique per process: keys the per-thread crossing cache (never an address)
     std::unique_ptr<TriangleMesh> mesh_;
     std::unique_ptr<Accel> accel_;
     Bounds3 bounds_;
