@@ -7,6 +7,7 @@
 #include <cstring>
 #include <embree3/rtcore.h>
 #include <openvdb/openvdb.h>
+#include <set>
 #include <string>
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
@@ -108,9 +109,13 @@ int main(int argc, char** argv) {
             threads = std::atoi(next());
         else if (a == "--casters")
             casters = next();
+        else if (a == "--sparse-majorants")
+            // Every VDB's majorants in bricks, whatever its size (the dense grid otherwise
+            // serves up to 16 M cells): the two stores side by side on one grid.
+            VdbMedium::force_sparse_majorants(true);
         else {
             std::fprintf(stderr, "usage: umbra_bench [--scene S] [--spp N] [--resolution N] "
-                                 "[--threads N] [--casters a,b|\"\"]\n");
+                                 "[--threads N] [--casters a,b|\"\"] [--sparse-majorants]\n");
             return 2;
         }
     }
@@ -140,9 +145,12 @@ int main(int argc, char** argv) {
     for (const SceneObject& o : scene->objects)
         if (o.mesh)
             scene_bytes += double(o.mesh->positions.size() * 12 + o.mesh->indices.size() * 4);
+    double vdb_bytes = 0;
+    std::set<const Medium*> counted; // a medium shared by instances or objects is held once
     for (const auto& m : scene->media)
-        if (const auto* v = dynamic_cast<const VdbMedium*>(m.get()))
-            scene_bytes += double(v->memory_bytes());
+        if (const auto* v = dynamic_cast<const VdbMedium*>(m.get()); v && counted.insert(v).second)
+            vdb_bytes += double(v->memory_bytes());
+    scene_bytes += vdb_bytes;
     const double frame_bytes =
         double(res) * res * scene->layer_layout.channels() * (8 + 4) + double(res) * res * 4;
     const double rss_loaded = current_rss_mb();
@@ -177,6 +185,7 @@ int main(int argc, char** argv) {
                 raw);
     std::printf("ray-rate ratio   %.1f %% of raw Embree%s\n", 100.0 * (rays / secs) / raw / threads,
                 threads > 1 ? " (per thread)" : "");
+    std::printf("vdb media        %.1f MB (grids and majorants)\n", vdb_bytes / 1048576.0);
     std::printf("memory           peak RSS %.1f MB; base %.1f MB, after load %.1f MB\n", peak,
                 rss_base, rss_loaded);
     std::printf("memory budget    scene+VDB+frame %.2f MB; growth over base %.1f MB (%.2fx)\n",

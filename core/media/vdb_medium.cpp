@@ -20,10 +20,12 @@ namespace {
 
 constexpr int kBlockLog2 = 2; // majorant cells: 4^3 voxels, finer than OpenVDB leaf nodes
 constexpr uint64_t kMaxMajorantCells = uint64_t(64) << 20; // 512 MB of majorants (two arrays)
-// Beyond this many cells over the active bounding box (64 MB of floats), majorants are kept in
+// Beyond this many cells over the active bounding box (4 MB of floats), majorants are kept in
 // bricks of 16^3 cells that exist only where voxels are: a sparse cloud, or two voxels far
-// apart, costs what its occupied bricks cost, and rays skip absent bricks whole.
-constexpr uint64_t kMaxDenseMajorantCells = uint64_t(16) << 20;
+// apart, costs what its occupied bricks cost, and rays skip absent bricks whole. Below it the
+// dense grid is small and cache-resident; above it the bricks won on the Disney-size cloud too
+// (bench/RESULTS.md: 0.76x the render time, less memory), so the bound is low.
+constexpr uint64_t kMaxDenseMajorantCells = uint64_t(1) << 20;
 constexpr int kBrickLog2 = 4;
 constexpr int kBrick = 1 << kBrickLog2;
 constexpr size_t kBrickCells = size_t(kBrick) * kBrick * kBrick;
