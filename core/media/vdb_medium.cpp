@@ -263,9 +263,43 @@ void VdbMedium::Impl::build_majorants() {
                 for (int x = lo.x() >> kBlockLog2; x <= hi.x() >> kBlockLog2; ++x)
                     if (float* r = raw_at({x, y, z})) *r = std::max(*r, val);
     };
-    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
-        for (auto v = leaf->cbeginValueAll(); v; ++v)
-            if (*v > 0) raise(v.getCoord(), v.getCoord(), *v);
+    // Leaf by leaf: each voxel raises the few cells around its leaf in a small local array,
+    // and only those go to the (dense or brick) store, which is the costly lookup: 27 per leaf
+    // instead of 8 per voxel without a velocity pad. Maxima do not depend on the order.
+    std::vector<float> local;
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+        const openvdb::Coord o = leaf->origin();
+        const int dim = int(openvdb::FloatTree::LeafNodeType::DIM);
+        const openvdb::Coord clo((o.x() - pad_voxels - 1) >> kBlockLog2,
+                                 (o.y() - pad_voxels - 1) >> kBlockLog2,
+                                 (o.z() - pad_voxels - 1) >> kBlockLog2);
+        const int n = ((o.x() + dim - 1 + pad_voxels) >> kBlockLog2) - clo.x() + 1;
+        local.assign(size_t(n) * n * n, 0.0f);
+        bool any = false;
+        for (auto v = leaf->cbeginValueAll(); v; ++v) {
+            if (!(*v > 0)) continue;
+            any = true;
+            const openvdb::Coord c = v.getCoord();
+            const openvdb::Coord a = c - openvdb::Coord(pad_voxels + 1),
+                                 b = c + openvdb::Coord(pad_voxels);
+            for (int z = (a.z() >> kBlockLog2) - clo.z(); z <= (b.z() >> kBlockLog2) - clo.z(); ++z)
+                for (int y = (a.y() >> kBlockLog2) - clo.y(); y <= (b.y() >> kBlockLog2) - clo.y();
+                     ++y)
+                    for (int x = (a.x() >> kBlockLog2) - clo.x();
+                         x <= (b.x() >> kBlockLog2) - clo.x(); ++x) {
+                        float& m = local[(size_t(z) * n + size_t(y)) * n + size_t(x)];
+                        m = std::max(m, *v);
+                    }
+        }
+        if (!any) continue;
+        for (int z = 0; z < n; ++z)
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < n; ++x) {
+                    const float m = local[(size_t(z) * n + size_t(y)) * n + size_t(x)];
+                    if (m > 0)
+                        if (float* r = raw_at(clo + openvdb::Coord(x, y, z))) *r = std::max(*r, m);
+                }
+    }
     // Active tiles of internal nodes cover many cells with one value.
     for (auto it = tree.cbeginValueOn(); it; ++it) {
         if (it.isVoxelValue() || *it <= 0) continue;
