@@ -41,6 +41,8 @@
 #include <system_error>
 #include <vector>
 
+#include "vdb_output.h"
+
 namespace {
 
 using Vec3 = openvdb::Vec3f;
@@ -582,40 +584,14 @@ std::optional<int> parseArgs(int argc, char** argv, Options& opts) {
     return std::nullopt;
 }
 
-// Written beside the target and renamed, so a reader never sees half a file.
 bool writeGrid(const openvdb::FloatGrid::Ptr& grid, const std::string& out) {
-    const std::string tmp = out + ".tmp";
-    const std::filesystem::path dir = std::filesystem::path(out).parent_path();
-    std::error_code ec;
-    if (!dir.empty()) std::filesystem::create_directories(dir, ec);
-    if (ec) {
-        std::fprintf(stderr, "make_cloud: cannot create %s: %s\n", dir.c_str(),
-                     ec.message().c_str());
-        return false;
-    }
-    try {
-        openvdb::io::File file(tmp);
-        // Blosc (LZ4) on top of the active-mask compression: several times faster to write and
-        // read than zlib at a similar size.
-        file.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
-        file.write({grid});
-        file.close();
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "make_cloud: cannot write %s: %s\n", tmp.c_str(), e.what());
-        std::remove(tmp.c_str());
-        return false;
-    }
-    if (std::rename(tmp.c_str(), out.c_str()) != 0) {
-        std::perror(("make_cloud: cannot rename " + tmp + " to " + out).c_str());
-        std::remove(tmp.c_str());
-        return false;
-    }
-    return true;
+    // Blosc (LZ4) on top of the active-mask compression: several times faster to write and
+    // read than zlib at a similar size.
+    return umbra_tools::writeGridsAtomically(
+        {grid}, out, "make_cloud", openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
 }
 
-double secondsSince(std::chrono::steady_clock::time_point t) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
+using umbra_tools::secondsSince;
 
 } // namespace
 

@@ -10,6 +10,8 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Morphology.h>
 
+#include "vdb_output.h"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -714,30 +716,11 @@ typename GridT::Ptr makeGrid(const std::string& name, typename GridT::ValueType 
     return grid;
 }
 
-// Writing beside the target and renaming means a reader sees the old file or the whole new
-// one, never a partial write.
 bool writeGrids(const openvdb::GridCPtrVec& grids, const std::string& out) {
-    const std::string tmp = out + ".tmp";
-    try {
-        openvdb::io::File file(tmp);
-        file.write(grids);
-        file.close();
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "make_smoke: cannot write %s: %s\n", tmp.c_str(), e.what());
-        std::remove(tmp.c_str());
-        return false;
-    }
-    if (std::rename(tmp.c_str(), out.c_str()) != 0) {
-        std::perror(("make_smoke: cannot rename " + tmp + " to " + out).c_str());
-        std::remove(tmp.c_str());
-        return false;
-    }
-    return true;
+    return umbra_tools::writeGridsAtomically(grids, out, "make_smoke");
 }
 
-double secondsSince(std::chrono::steady_clock::time_point start) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+using umbra_tools::secondsSince;
 
 int runFire(const Options& opts, std::chrono::steady_clock::time_point start) {
     FireGrids grids;
