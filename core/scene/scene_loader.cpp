@@ -528,6 +528,7 @@ std::vector<Transform> Loader::read_instances(const JsonNode& n) {
     if (n.is_object()) {
         n.allow({"file"});
         const std::string file = resolve(n.at("file"));
+        if (options_.layout_only) return {Transform()}; // a stand-in: the file is not read
         try {
             out = load_instance_file(file, kMaxInstances);
         } catch (const std::runtime_error& e) {
@@ -603,9 +604,13 @@ void Loader::read_object(const JsonNode& n) {
             if (style != "round" && style != "flat")
                 sh->at("style").fail("unknown curve style '" + style + "'; allowed: round, flat");
             const std::string file = resolve(sh->at("file"));
+            const CurveStyle cs = style == "flat" ? CurveStyle::Flat : CurveStyle::Round;
             try {
+                // Layout only: a one-segment stand-in, the file is not read.
                 o.curves = std::make_unique<CurveSet>(
-                    load_curves_file(file, style == "flat" ? CurveStyle::Flat : CurveStyle::Round));
+                    options_.layout_only
+                        ? parse_curves("umbra-curves 1\n0 0 0 1 0 1 0 1\n", "stand-in", cs)
+                        : load_curves_file(file, cs));
             } catch (const std::runtime_error& e) {
                 sh->at("file").fail(e.what());
             } catch (const std::bad_alloc&) {

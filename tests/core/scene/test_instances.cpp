@@ -354,6 +354,22 @@ TEST(Instances, BadInstanceListsAndCurveFilesAreRefusedWithTheirPlace) {
     EXPECT_NE(e.find("at most 64 media"), std::string::npos) << e;
 }
 
+// The coordinator's frame merger builds scenes for their layout only and never parses uploads
+// (scene_loader.h): instance and curve files are not read there.
+TEST(Instances, ALayoutOnlyLoadReadsNeitherInstanceNorCurveFiles) {
+    const std::string dir = make_temp_dir("instances-layout");
+    write_file(dir, "junk.instances", "not an instance file");
+    write_file(dir, "junk.curves", "\x01\x02 not curves");
+    const std::string json = scene_with(R"(,
+        {"name": "b", "shape": {"type": "box"}, "material": {"type": "diffuse"}, "instances": {"file": "junk.instances"}},
+        {"name": "g", "shape": {"type": "curves", "file": "junk.curves"}, "material": {"type": "diffuse"}})");
+    EXPECT_NE(load_error(json, dir), "");
+    LoadOptions layout;
+    layout.layout_only = true;
+    const auto scene = load_scene_from_string(json, "layout.json", dir, {}, layout);
+    EXPECT_EQ(scene->objects.size(), 3u);
+}
+
 TEST(Instances, AnInstanceFileGivesTheMatricesItLists) {
     const auto xf = parse_instance_file(
         "umbra-instances 1\n\n# two\n 2 0 0 1  0 2 0 2  0 0 2 3\n1 0 0 0 0 1 0 0 0 0 1 -4.5\n",
