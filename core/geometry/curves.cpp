@@ -8,11 +8,7 @@
 namespace umbra {
 
 void CurveSet::transform(const Transform& t) {
-    const Mat4& m = t.matrix();
-    const float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
-                      m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
-                      m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
-    const float s = std::cbrt(std::fabs(det));
+    const float s = mean_scale(t.matrix());
     for (Point& p : points) {
         p.p = t.point(p.p);
         p.radius *= s;

@@ -67,8 +67,8 @@ private:
     const Scene& scene_;
     int num_casters_;
     uint64_t caster_media_ = 0; // media that are casters
-    uint64_t caster_media_of_[32] =
-        {}; // caster index -> its media bits (instances: several; 0 for solids)
+    // Caster index -> its media bits (an instanced medium has several; 0 for solids).
+    uint64_t caster_media_of_[32] = {};
 };
 
 } // namespace umbra

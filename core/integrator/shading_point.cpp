@@ -69,10 +69,7 @@ ShadingPoint shading_point(const SceneObject& obj, const SurfaceHit& hit, const 
         local.ng = normalize(Motion::normal(obj.instance_inverse[size_t(hit.instance)], hit.ng));
         // A footprint `width` wide in the world is width / (the instance's mean scale) wide in
         // the prototype.
-        const float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
-                          m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
-                          m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
-        const float scale = std::cbrt(std::fabs(det));
+        const float scale = mean_scale(m);
         ShadingPoint sp = still_shading_point(
             obj, local, Motion::point(obj.instance_inverse[size_t(hit.instance)], p),
             scale > 0 ? width / scale : width);

@@ -93,6 +93,13 @@ Vec3 transform_point(const Mat4& m, const Vec3& p) {
             m(2, 0) * p.x + m(2, 1) * p.y + m(2, 2) * p.z + m(2, 3)};
 }
 
+float mean_scale(const Mat4& m) {
+    const float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
+                      m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
+                      m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+    return std::cbrt(std::fabs(det));
+}
+
 Vec3 transform_vector(const Mat4& m, const Vec3& v) {
     return {m(0, 0) * v.x + m(0, 1) * v.y + m(0, 2) * v.z,
             m(1, 0) * v.x + m(1, 1) * v.y + m(1, 2) * v.z,

@@ -19,6 +19,9 @@ bool invert(const Mat4& a, Mat4& out);
 // The affine map `m` applied to a point and to a vector (the last row is taken as 0 0 0 1).
 Vec3 transform_point(const Mat4& m, const Vec3& p);
 Vec3 transform_vector(const Mat4& m, const Vec3& v);
+// The affine map's mean stretch: the cube root of |det| of its linear part (exactly the factor
+// of a uniform scale), for lengths that have no direction (a curve's radius, a footprint).
+float mean_scale(const Mat4& m);
 
 class Transform {
 public:
