@@ -18,3 +18,6 @@ add_dependencies(farm_load umbra-coordinator)
 add_test(NAME FarmLoad COMMAND farm_load $<TARGET_FILE:umbra-coordinator> --tasks 2000
          --workers 16 --max-rss-mb 400)
 set_tests_properties(FarmLoad PROPERTIES TIMEOUT 600)
+
+add_executable(umbra_bench_noise bench_noise.cpp)
+target_link_libraries(umbra_bench_noise PRIVATE umbra_core)

@@ -14,6 +14,7 @@ add_library(umbra_core STATIC
   math/transform.cpp
   sampling/sampler.cpp
   sampling/distribution.cpp
+  sampling/spherical_triangle.cpp
   geometry/mesh.cpp
   geometry/curves.cpp
   geometry/ply_reader.cpp
@@ -25,6 +26,7 @@ add_library(umbra_core STATIC
   materials/lobes.cpp
   materials/principled.cpp
   lights/light.cpp
+  lights/light_sampler.cpp
   camera/camera.cpp
   media/homogeneous_medium.cpp
   media/vdb_medium.cpp
@@ -51,6 +53,7 @@ add_library(umbra_core STATIC
   render/bootstrap.cpp
   util/log.cpp
   util/bounded_text.cpp
+  io/image_length_check.cpp
   io/exr_io.cpp
   io/exr_writer.cpp
   io/png_io.cpp

@@ -293,6 +293,15 @@ void Accel::commit() {
     rtcCommitScene(impl_->scene);
 }
 
+Bounds3 Accel::bounds() const {
+    RTCBounds b;
+    rtcGetSceneBounds(impl_->scene, &b);
+    Bounds3 out;
+    if (b.lower_x <= b.upper_x) out.lo = {b.lower_x, b.lower_y, b.lower_z};
+    if (b.lower_x <= b.upper_x) out.hi = {b.upper_x, b.upper_y, b.upper_z};
+    return out;
+}
+
 static void fill_ray(RTCRay& r, const Ray& ray, float tmin, float tmax) {
     r.org_x = ray.o.x, r.org_y = ray.o.y, r.org_z = ray.o.z;
     r.dir_x = ray.d.x, r.dir_y = ray.d.y, r.dir_z = ray.d.z;

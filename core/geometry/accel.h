@@ -67,6 +67,8 @@ public:
     void add_sphere(const Sphere& sphere, int object, int caster = -1,
                     const SurfaceCoverage* coverage = nullptr, const Motion* motion = nullptr);
     void commit();
+    // The committed scene's bounds (empty without geometry).
+    Bounds3 bounds() const;
 
     // Closest hit with t in (tmin, tmax), ignoring casters whose bit is set in `pass_through`.
     bool intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit,

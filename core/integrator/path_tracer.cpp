@@ -129,8 +129,10 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
                               ContributionList& out) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
-    const size_t n = scene_.lights.size();
-    const size_t li = std::min(size_t(u_light * float(n)), n - 1);
+    float select_pmf;
+    const int picked = scene_.light_sampler.sample(p, u_light, &select_pmf);
+    if (picked < 0 || !(select_pmf > 0)) return;
+    const size_t li = size_t(picked);
     const Light& light = scene_.lights[li];
     const DirectLighting strategy = scene_.settings.direct_lighting;
     // BSDF sampling alone leaves to the path every light it can hit; delta lights it cannot.
@@ -169,7 +171,7 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
     ShadowResult sr;
     shadow_ray(origin, dir, dist, time, scs, sampler.rng(), stats, &sr);
     if (is_black(sr.common)) return;
-    const float light_pdf = ls.pdf * light_select_pmf();
+    const float light_pdf = ls.pdf * select_pmf;
     const float w = light.is_delta() || strategy == DirectLighting::LightOnly
                         ? 1.0f
                         : power_heuristic(light_pdf, pdf(ls.wi));
@@ -337,7 +339,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             if (scene_.environment >= 0) {
                 const Light& env = scene_.lights[scene_.environment];
                 const Rgb le = environment_radiance(env, ray.d);
-                const float w = emission_weight(environment_pdf(env, ray.d) * light_select_pmf());
+                const float w = emission_weight(
+                    environment_pdf(env, ray.d) *
+                    scene_.light_sampler.pmf(prev_p, scene_.environment));
                 add_emission(beta * le * w, scene_.environment);
             }
             break;
@@ -378,8 +382,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 const Light& light = scene_.lights[obj.area_light];
                 const Rgb le = area_light_emission(light, n, wo_world);
                 if (!is_black(le)) {
-                    const float w =
-                        emission_weight(area_light_pdf(light, prev_p, p, n) * light_select_pmf());
+                    const float w = emission_weight(
+                        area_light_pdf(light, prev_p, p, n, hit.primitive) *
+                        scene_.light_sampler.pmf(prev_p, obj.area_light));
                     add_emission(beta * le * w, obj.area_light);
                 }
             }

@@ -62,7 +62,6 @@ private:
                     const ShadowResult& sr, ContributionList& out) const;
     // Closest surface hit, passing through skipped solid casters.
     bool intersect(const Ray& ray, uint32_t skipped, RenderStats& stats, SurfaceHit* hit) const;
-    float light_select_pmf() const { return 1.0f / float(scene_.lights.size()); }
 
     const Scene& scene_;
     int num_casters_;

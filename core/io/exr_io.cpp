@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "core/io/image_length_check.h"
+
 namespace umbra {
 
 void write_exr(const std::string& path, const std::vector<ExrPart>& parts,
@@ -43,6 +45,7 @@ struct ExrFile::Impl {
 };
 
 ExrFile::ExrFile(const std::string& path) : path_(path) {
+    check_image_lengths(path);
     try {
         impl_ = std::make_unique<Impl>(path);
         for (int i = 0; i < impl_->file.parts(); ++i) {

@@ -2,11 +2,14 @@
 
 #include <ImfArray.h>
 #include <ImfRgbaFile.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
+#include "core/io/image_length_check.h"
 #include "core/math/motion.h"
+#include "core/sampling/spherical_triangle.h"
 #include "core/sampling/warp.h"
 
 namespace umbra {
@@ -30,6 +33,22 @@ Rgb lookup(const EnvironmentImage& img, Vec2 uv) {
     const int x = std::min(int(uv.x * img.width), img.width - 1);
     const int y = std::min(int(uv.y * img.height), img.height - 1);
     return img.pixels[size_t(y) * img.width + x];
+}
+
+// Whether a point on triangle (a, b, c) is sampled by solid angle from p, and the solid angle.
+// Only close to the triangle (within three times its radius around its centre) does the
+// density by area, d^2 / cos, vary enough across it to matter; farther, the cheaper area
+// sampling is as good (bench/RESULTS.md, "Light sampling"). sample_light and area_light_pdf
+// both decide here, so they agree.
+bool by_solid_angle(const Light& light, const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
+                    double* omega) {
+    if (!light.solid_angle_sampling) return false;
+    const Vec3 centre = (a + b + c) * (1.0f / 3);
+    const Vec3 da = a - centre, db = b - centre, dc = c - centre, dp = p - centre;
+    const float r2 = std::max({dot(da, da), dot(db, db), dot(dc, dc)});
+    if (dot(dp, dp) > 9 * r2) return false;
+    *omega = spherical_triangle_area(p, a, b, c);
+    return *omega >= kMinSphericalTriangle && *omega <= kMaxSphericalTriangle;
 }
 
 } // namespace
@@ -104,17 +123,34 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, f
         out->pdf = 1;
         return true;
     case LightType::Area: {
-        // Pick a triangle by area and reuse u.x's position within its bin for the barycentrics.
+        // Pick a triangle by area and reuse u.x's position within its bin for the rest.
         size_t tri = 0;
         const float x = light.triangles.sample_continuous(u.x, nullptr, &tri);
         const float reused =
             std::clamp(x * float(light.triangles.size()) - float(tri), 0.0f, 0x1.fffffep-1f);
-        const Vec2 b = sample_uniform_triangle({reused, u.y});
         const uint32_t* idx = &light.mesh->indices[3 * tri];
         const Vec3 &a = light.mesh->positions[idx[0]], &bb = light.mesh->positions[idx[1]],
                    &c = light.mesh->positions[idx[2]];
-        const Vec3 q = a * b.x + bb * b.y + c * (1 - b.x - b.y);
         const Vec3 n = normalize(cross(bb - a, c - a));
+        Vec3 q;
+        float pdf = 0;
+        double omega;
+        if (by_solid_angle(light, p, a, bb, c, &omega)) {
+            // Uniform over the triangle's solid angle: the point is where the direction meets
+            // the triangle's plane.
+            Vec3 wi;
+            double area;
+            if (!sample_spherical_triangle(p, a, bb, c, {reused, u.y}, &wi, &area)) return false;
+            const float along = dot(n, wi);
+            if (along == 0) return false;
+            const float t = dot(n, a - p) / along;
+            if (!(t > 0)) return false;
+            q = p + wi * t;
+            pdf = float(double(light.triangles.pmf(tri)) / area);
+        } else {
+            const Vec2 b = sample_uniform_triangle({reused, u.y});
+            q = a * b.x + bb * b.y + c * (1 - b.x - b.y);
+        }
         const Vec3 d = q - p;
         const float d2 = dot(d, d);
         if (d2 <= 0) return false;
@@ -123,7 +159,8 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, f
         const float cos_l = std::fabs(dot(n, out->wi));
         if (cos_l <= 0) return false;
         out->li = area_light_emission(light, n, -out->wi);
-        out->pdf = d2 / (cos_l * light.area);
+        // By area, the density is the same whichever triangle: d^2 / (cos A).
+        out->pdf = pdf > 0 ? pdf : d2 / (cos_l * light.area);
         return !is_black(out->li);
     }
     case LightType::ConstantEnvironment:
@@ -148,7 +185,15 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, f
     return false;
 }
 
-float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n) {
+float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n,
+                     int triangle) {
+    if (triangle >= 0 && size_t(triangle) < light.triangles.size()) {
+        const uint32_t* idx = &light.mesh->indices[3 * size_t(triangle)];
+        double omega;
+        if (by_solid_angle(light, p, light.mesh->positions[idx[0]], light.mesh->positions[idx[1]],
+                           light.mesh->positions[idx[2]], &omega))
+            return float(double(light.triangles.pmf(size_t(triangle))) / omega);
+    }
     const Vec3 d = hit - p;
     const float d2 = dot(d, d);
     const float cos_l = std::fabs(dot(n, d)) / std::sqrt(d2);
@@ -174,6 +219,7 @@ float environment_pdf(const Light& light, const Vec3& dir) {
 std::shared_ptr<EnvironmentImage> load_environment_exr(const std::string& path) {
     if (!std::filesystem::is_regular_file(path))
         throw std::runtime_error(path + ": file not found");
+    check_image_lengths(path);
     auto img = std::make_shared<EnvironmentImage>();
     try {
         Imf::RgbaInputFile file(path.c_str());

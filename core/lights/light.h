@@ -33,13 +33,16 @@ struct Light {
     // Directions are spread uniformly over a disk of that radius around the axis, each carrying
     // the full irradiance, as Cycles does.
     float tan_half_angle = 0;
-    // Area lights: an emissive object's mesh, sampled uniformly by area.
+    // Area lights: an emissive object's mesh. A triangle is picked by area, then a point on it
+    // uniformly by the solid angle it subtends where that is large (a point close to the
+    // light), by area otherwise (render.area_light_sampling "area": always by area).
     int object = -1;
     const TriangleMesh* mesh = nullptr;
     Distribution1D triangles;
     float area = 0;
     Rgb emission{0.0f};
     bool two_sided = false;
+    bool solid_angle_sampling = true;
     // Motion within the shutter (point, spot, directional): position and direction at each
     // motion step, interpolated linearly (directions renormalised). Empty: still.
     std::vector<Vec3> motion_position, motion_direction;
@@ -66,9 +69,10 @@ struct LightSample {
 // Samples incident light at p at shutter position `time`. Returns false when the sample carries
 // nothing.
 bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, float time = 0);
-// Solid-angle density with which sample_light picks the point `hit` with normal `n` on an area
-// light, seen from p.
-float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n);
+// Solid-angle density with which sample_light picks the point `hit` with normal `n` on triangle
+// `triangle` of an area light, seen from p.
+float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n,
+                     int triangle);
 // Emitted radiance of an area light toward w (unit, pointing away from the light's surface).
 Rgb area_light_emission(const Light& light, const Vec3& n, const Vec3& w);
 // Environment radiance arriving along -dir, i.e. seen when looking in direction dir.

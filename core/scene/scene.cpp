@@ -112,8 +112,11 @@ void Scene::finalize() {
     }
     medium_set = std::make_unique<MediumSet>(std::move(ms), std::move(motion));
     environment = -1;
-    for (size_t i = 0; i < lights.size(); ++i)
+    for (size_t i = 0; i < lights.size(); ++i) {
         if (lights[i].is_environment()) environment = int(i);
+        lights[i].solid_angle_sampling = settings.solid_angle_area_lights;
+    }
+    light_sampler = LightSampler(lights, accel->bounds(), settings.light_selection);
 }
 
 } // namespace umbra

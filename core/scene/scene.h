@@ -11,6 +11,7 @@
 #include "core/film/layer_layout.h"
 #include "core/geometry/accel.h"
 #include "core/lights/light.h"
+#include "core/lights/light_sampler.h"
 #include "core/materials/material.h"
 #include "core/math/motion.h"
 #include "core/media/medium.h"
@@ -36,6 +37,8 @@ struct RenderSettings {
     FilterType filter = FilterType::Gaussian;
     float filter_radius = 1.5f; // pixels (box: half-width)
     DirectLighting direct_lighting = DirectLighting::Mis;
+    LightSelection light_selection = LightSelection::Auto;
+    bool solid_angle_area_lights = false; // render.area_light_sampling "solid_angle" (or "area")
     double texture_cache_mb = 1024; // the texture cache's memory bound (TextureCache)
 };
 
@@ -99,6 +102,7 @@ struct Scene {
     std::vector<Mat4> medium_share, medium_instance;
     std::vector<Light> lights;
     int environment = -1; // index into lights, or -1 (black)
+    LightSampler light_sampler; // which light a point samples (set by finalize)
     // Declared before the accel, which holds pointers to them: destroyed after it.
     std::vector<std::unique_ptr<SurfaceCoverage>> coverages; // cut-out surfaces
     std::unique_ptr<Accel> accel;

@@ -171,7 +171,8 @@ Transform Loader::read_transform(const JsonNode& n) {
 
 void Loader::read_render(const JsonNode& n) {
     n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop", "frames",
-             "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps"});
+             "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps",
+             "light_selection", "area_light_sampling"});
     RenderSettings& s = scene_->settings;
     Camera& c = scene_->camera;
     if (auto r = n.get("resolution")) {
@@ -203,6 +204,25 @@ void Loader::read_render(const JsonNode& n) {
             s.direct_lighting = DirectLighting::BsdfOnly;
         else
             dl->fail("unknown strategy '" + v + "'; allowed: mis, light, bsdf");
+    }
+    if (auto ls = n.get("light_selection")) {
+        const std::string v = ls->string();
+        if (v == "auto")
+            s.light_selection = LightSelection::Auto;
+        else if (v == "tree")
+            s.light_selection = LightSelection::Tree;
+        else if (v == "power")
+            s.light_selection = LightSelection::Power;
+        else if (v == "uniform")
+            s.light_selection = LightSelection::Uniform;
+        else
+            ls->fail("unknown strategy '" + v + "'; allowed: auto, tree, power, uniform");
+    }
+    if (auto as = n.get("area_light_sampling")) {
+        const std::string v = as->string();
+        if (v != "solid_angle" && v != "area")
+            as->fail("unknown strategy '" + v + "'; allowed: solid_angle, area");
+        s.solid_angle_area_lights = v == "solid_angle";
     }
     c.crop_x0 = 0, c.crop_y0 = 0, c.crop_x1 = c.width, c.crop_y1 = c.height;
     if (auto cr = n.get("crop")) {

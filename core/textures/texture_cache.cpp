@@ -1,11 +1,13 @@
 #include "core/textures/texture_cache.h"
 
 #include <OpenImageIO/imagecache.h>
+#include <OpenImageIO/imageio.h>
 #include <OpenImageIO/texture.h>
 #include <algorithm>
 #include <mutex>
 #include <stdexcept>
 
+#include "core/io/image_length_check.h"
 #include "core/util/bounded_text.h"
 
 namespace umbra {
@@ -14,6 +16,7 @@ struct TextureCache::Impl {
     OIIO::ImageCache* ic = nullptr;
     OIIO::TextureSystem* ts = nullptr;
     std::mutex mu; // open(): handles are created once per file
+    long long unmipped_pixel_limit = 8192LL * 8192;
 };
 
 TextureCache& TextureCache::instance() {
@@ -46,12 +49,18 @@ TextureCache::~TextureCache() {
     delete impl_;
 }
 
+void TextureCache::set_unmipped_pixel_limit(long long pixels) {
+    std::lock_guard<std::mutex> l(impl_->mu);
+    impl_->unmipped_pixel_limit = pixels;
+}
+
 void TextureCache::set_memory_limit_mb(double mb) {
     impl_->ts->attribute("max_memory_MB", float(mb));
 }
 
 const void* TextureCache::open(const std::string& path, TextureInfo* info) {
     std::lock_guard<std::mutex> l(impl_->mu);
+    check_image_lengths(path); // OIIO picks its reader by content too: checked whatever the name
     OIIO::TextureSystem::TextureHandle* h = impl_->ts->get_texture_handle(OIIO::ustring(path));
     OIIO::ImageSpec spec;
     if (!h || !impl_->ts->get_imagespec(h, nullptr, 0, spec)) {
@@ -64,9 +73,16 @@ const void* TextureCache::open(const std::string& path, TextureInfo* info) {
     // A file without mip levels is read whole to build them in memory (automip): its size is
     // bounded as an environment image's is; larger textures go through `maketx` (tiled,
     // mip-mapped .tx), whose tiles are read on demand. A damaged header can claim any size.
-    int miplevels = 1;
-    impl_->ts->get_texture_info(h, nullptr, 0, OIIO::ustring("miplevels"), OIIO::TypeInt,
-                                &miplevels);
+    // The TextureSystem counts the levels it would build itself (automip), so whether the file
+    // has its own comes from the file: a second header-only open, once per texture.
+    bool file_has_mip_levels = false;
+    if (auto in = OIIO::ImageInput::open(path)) {
+        OIIO::ImageSpec level1;
+        file_has_mip_levels = in->seek_subimage(0, 1, level1);
+        in->close();
+    } else {
+        OIIO::geterror(); // cleared: the cache could read it, so the limit below applies
+    }
     // The texture spans the display (full) window, which OIIO fills around the data window.
     const int fw = std::max(spec.width, spec.full_width),
               fh = std::max(spec.height, spec.full_height);
@@ -77,11 +93,16 @@ const void* TextureCache::open(const std::string& path, TextureInfo* info) {
             path + ": the image is " + std::to_string(fw) + " x " + std::to_string(fh) + " with " +
             std::to_string(spec.nchannels) +
             " channels; textures are limited to 65536 x 65536 and 64 channels");
-    if (miplevels <= 1 && pixels > 8192LL * 8192)
-        throw std::runtime_error(path + ": the image is " + std::to_string(fw) + " x " +
-                                 std::to_string(fh) +
-                                 " without mip levels (limit 8192 x 8192 for those); convert it "
-                                 "with `maketx` to a tiled, mip-mapped .tx");
+    // Four channels at the pixel limit: 8192 x 8192 RGBA floats are 1 GiB, read whole.
+    const long long limit = impl_->unmipped_pixel_limit;
+    if (!file_has_mip_levels && (pixels > limit || pixels * spec.nchannels > 4 * limit)) {
+        std::string m = path;
+        m += ": the image is " + std::to_string(fw) + " x " + std::to_string(fh) + " with " +
+             std::to_string(spec.nchannels) + " channels and no mip levels (limit " +
+             std::to_string(limit) + " pixels of up to 4 channels for those); convert it " +
+             "with `maketx` to a tiled, mip-mapped .tx";
+        throw std::runtime_error(m);
+    }
     if (info) {
         info->width = spec.width;
         info->height = spec.height;

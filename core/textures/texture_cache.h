@@ -20,6 +20,10 @@ public:
     // The bound on the pixels held in memory (OIIO's max_memory_MB); the last scene loaded sets
     // it.
     void set_memory_limit_mb(double mb);
+    // The largest file without mip levels that open() accepts, in pixels (8192 x 8192 unless
+    // set); such a file is read whole, at most four channels' worth of this many pixels. The
+    // fuzzer lowers it, as a worker with little memory would.
+    void set_unmipped_pixel_limit(long long pixels);
     // Opens `path` (its header only: pixels are read on demand) and returns a handle for
     // lookup(). Throws std::runtime_error with OIIO's message if the file cannot be read as an
     // image. Thread-safe.

@@ -12,7 +12,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     static const char* kExtensions[] = {"png", "jpg", "tif", "exr"};
     const std::string path = umbra::fuzz::write_input(data + 1, size - 1, kExtensions[data[0] % 4]);
     umbra::TextureCache& cache = umbra::TextureCache::instance();
-    static const bool bounded = (cache.set_memory_limit_mb(32), true); // as a small worker would
+    // As a small worker would: 32 MB of cache, unmipped files up to 256 x 256. Larger ones are
+    // slow here, not in a render: a damaged header claiming 12000 x 1200 pixels costs seconds
+    // of decoding under ASan, and a 6 x 25349 TIFF 44 s (31 ms without ASan, whose bookkeeping
+    // of OIIO's per-call scanline buffers is what takes the time).
+    static const bool bounded =
+        (cache.set_memory_limit_mb(32), cache.set_unmipped_pixel_limit(256 * 256), true);
     (void)bounded;
     cache.invalidate(path); // the same name held the previous input
     try {

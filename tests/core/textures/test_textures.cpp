@@ -8,6 +8,7 @@
 
 #include "core/integrator/shading_point.h"
 #include "core/scene/json_node.h"
+#include "core/textures/texture_cache.h"
 #include "tests/test_support.h"
 
 namespace umbra::test {
@@ -193,6 +194,39 @@ std::string error_of(const std::string& json, const std::string& dir) {
         return e.what();
     }
     return "";
+}
+
+// A file without mip levels is read whole: its pixels, and its channels beyond four, are
+// bounded before anything is read.
+TEST(Textures, AnUnmippedFileOverThePixelLimitIsRefusedBeforeItIsRead) {
+    const std::string dir = make_temp_dir("tex_unmipped");
+    write_image(dir + "/rgb.tif", 40, 40, 3, std::vector<float>(40 * 40 * 3, 0.5f),
+                PixelFormat::Float);
+    write_image(dir + "/many.tif", 40, 40, 8, std::vector<float>(40 * 40 * 8, 0.5f),
+                PixelFormat::Float);
+    TextureCache& cache = TextureCache::instance();
+    TextureInfo info;
+    cache.set_unmipped_pixel_limit(40 * 40);
+    EXPECT_NO_THROW(cache.open(dir + "/rgb.tif", &info));
+    EXPECT_EQ(info.channels, 3);
+    try {
+        cache.open(dir + "/many.tif", &info); // 8 channels: twice the bound's 4 x 1600 values
+        ADD_FAILURE() << "an 8-channel file over the bound was opened";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("many.tif: the image is 40 x 40 with 8 channels and "
+                                             "no mip levels (limit 1600 pixels"),
+                  std::string::npos)
+            << e.what();
+    }
+    cache.set_unmipped_pixel_limit(39 * 40);
+    EXPECT_THROW(cache.open(dir + "/rgb.tif", &info), std::runtime_error);
+    // The same pixels tiled and mip-mapped by `maketx` are read level by level: not bounded.
+    std::string out;
+    ASSERT_EQ(run_command("maketx --tile 16 16 -o " + dir + "/rgb.tx " + dir + "/rgb.tif", &out), 0)
+        << out;
+    EXPECT_NO_THROW(cache.open(dir + "/rgb.tx", &info));
+    cache.set_unmipped_pixel_limit(8192LL * 8192);
+    EXPECT_NO_THROW(cache.open(dir + "/many.tif", &info));
 }
 
 TEST(Textures, BadTextureInputIsASceneErrorNamingThePathAndTheFile) {

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Noise at equal time (issue 15), each scene's variants rendered side by side in one run
+# (umbra_bench_noise interleaves the seeds): light selection and area-light sampling against
+# the strategy before them ("old": uniform selection, sampling by area), and the main image
+# with layers against the same render without casters.
+# Usage: bench/run_noise_bench.sh [BUILD_DIR] [SEEDS]
+set -euo pipefail
+BUILD=${1:-build}
+SEEDS=${2:-8}
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+B="$BUILD/bench/umbra_bench_noise"
+OLD='{"render":{"light_selection":"uniform","area_light_sampling":"area"}}'
+SA='{"render":{"area_light_sampling":"solid_angle"}}'
+echo "# $(date -u +%F) $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
+"$B" --scene "$ROOT/bench/scenes/cornell-fog.json" --seeds "$SEEDS" --spp 16 \
+  --variant "default={}" --variant "old=$OLD" --variant "solid angle=$SA"
+"$B" --scene "$ROOT/bench/scenes/many-lights.json" --seeds "$SEEDS" --spp 16 \
+  --variant "default (tree)={}" --variant "old=$OLD" \
+  --variant 'power={"render":{"light_selection":"power"}}'
+"$B" --scene "$ROOT/scenes/cornell-smoke/scene-n3.json" --seeds "$SEEDS" --spp 16 --resolution 128 \
+  --variant "no casters={\"shadow_layers\":{\"casters\":[]}}" --variant "3 casters={}"
+"$B" --scene "$ROOT/scenes/cornell-smoke/scene.json" --seeds "$SEEDS" --spp 16 --resolution 128 \
+  --variant "no casters={\"shadow_layers\":{\"casters\":[]}}" --variant "1 caster={}"
