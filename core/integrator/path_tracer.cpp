@@ -339,9 +339,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             if (scene_.environment >= 0) {
                 const Light& env = scene_.lights[scene_.environment];
                 const Rgb le = environment_radiance(env, ray.d);
-                const float w = emission_weight(
-                    environment_pdf(env, ray.d) *
-                    scene_.light_sampler.pmf(prev_p, scene_.environment));
+                const float w =
+                    emission_weight(environment_pdf(env, ray.d) *
+                                    scene_.light_sampler.pmf(prev_p, scene_.environment));
                 add_emission(beta * le * w, scene_.environment);
             }
             break;
@@ -382,9 +382,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 const Light& light = scene_.lights[obj.area_light];
                 const Rgb le = area_light_emission(light, n, wo_world);
                 if (!is_black(le)) {
-                    const float w = emission_weight(
-                        area_light_pdf(light, prev_p, p, n, hit.primitive) *
-                        scene_.light_sampler.pmf(prev_p, obj.area_light));
+                    const float w =
+                        emission_weight(area_light_pdf(light, prev_p, p, n, hit.primitive) *
+                                        scene_.light_sampler.pmf(prev_p, obj.area_light));
                     add_emission(beta * le * w, obj.area_light);
                 }
             }

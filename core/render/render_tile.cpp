@@ -45,7 +45,8 @@ TileResult render_tile(const Scene& scene, const TileTask& task) {
             const int aov_shift = 3 * result.num_layers;
             uint32_t dropped = 0;
             for (int s = task.sample_begin; s < task.sample_end; ++s) {
-                Sampler sampler({scene.settings.seed, task.frame, x, y, uint32_t(s)});
+                Sampler sampler({scene.settings.seed, task.frame, x, y, uint32_t(s),
+                                 uint32_t(scene.settings.sobol_dimensions)});
                 const Vec2 off = filter.sample(sampler.get2d());
                 const Vec2 lens = sampler.get2d();
                 // The shutter position is drawn only when the shutter is open: an instant renders

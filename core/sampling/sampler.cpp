@@ -41,7 +41,8 @@ float to_unit(uint32_t x) {
 
 } // namespace
 
-Sampler::Sampler(const SampleKey& key) : index_(key.index) {
+Sampler::Sampler(const SampleKey& key)
+    : index_(key.index), sobol_dimensions_(key.sobol_dimensions) {
     uint64_t h = mix64(key.seed + 0x51ed27ull);
     h = hash_combine(h, static_cast<uint64_t>(key.frame));
     h = hash_combine(h, static_cast<uint64_t>(static_cast<uint32_t>(key.px)));
@@ -54,7 +55,7 @@ Sampler::Sampler(const SampleKey& key) : index_(key.index) {
 // owen(sobol0(i')) = reverse(LK(reverse(reverse(i')))) = reverse(LK(i')): two of the five bit
 // reversals cancel.
 float Sampler::get1d() {
-    if (dimension_ >= kSobolDimensions) return rng_.uniform();
+    if (dimension_ >= sobol_dimensions_) return rng_.uniform();
     const uint64_t h = hash_combine(pixel_hash_, dimension_++);
     const uint32_t i = owen_scramble(index_, uint32_t(h));
     return to_unit(reverse_bits(laine_karras(i, uint32_t(h >> 32))));
@@ -67,7 +68,7 @@ float Sampler::time1d() const {
 }
 
 Vec2 Sampler::get2d() {
-    if (dimension_ >= kSobolDimensions) return {rng_.uniform(), rng_.uniform()};
+    if (dimension_ >= sobol_dimensions_) return {rng_.uniform(), rng_.uniform()};
     const uint64_t h = hash_combine(pixel_hash_, dimension_++);
     const uint64_t h2 = mix64(h);
     const uint32_t i = owen_scramble(index_, uint32_t(h));

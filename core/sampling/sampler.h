@@ -11,20 +11,21 @@
 
 namespace umbra {
 
+// Stratification matters most for the first few bounces (camera, lens, then per bounce: light
+// choice, light point, lobe, direction); past this many dimensions the sampler draws from the
+// sample's PCG stream (render.sobol_dimensions, bench/RESULTS.md "Sobol dimensions").
+constexpr uint32_t kDefaultSobolDimensions = 16;
+
 struct SampleKey {
     uint64_t seed = 0; // scene seed
     int frame = 0;
     int px = 0, py = 0;
     uint32_t index = 0; // sample index within the pixel
+    uint32_t sobol_dimensions = kDefaultSobolDimensions;
 };
 
 class Sampler {
 public:
-    // Stratification matters most for the first few bounces (camera, lens, then per bounce: light
-    // choice, light point, lobe, direction); deeper dimensions fall back to the sample's PCG
-    // stream, which is cheaper and just as good there.
-    static constexpr uint32_t kSobolDimensions = 16;
-
     explicit Sampler(const SampleKey& key);
     float get1d();
     Vec2 get2d();
@@ -38,6 +39,7 @@ private:
     uint64_t pixel_hash_;
     uint32_t index_;
     uint32_t dimension_ = 0;
+    uint32_t sobol_dimensions_;
     Pcg32 rng_;
 };
 

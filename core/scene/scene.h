@@ -16,6 +16,7 @@
 #include "core/math/motion.h"
 #include "core/media/medium.h"
 #include "core/media/tracking.h"
+#include "core/sampling/sampler.h"
 #include "core/scene/sequence.h"
 #include "core/textures/material_textures.h"
 
@@ -38,8 +39,9 @@ struct RenderSettings {
     float filter_radius = 1.5f; // pixels (box: half-width)
     DirectLighting direct_lighting = DirectLighting::Mis;
     LightSelection light_selection = LightSelection::Auto;
+    int sobol_dimensions = int(kDefaultSobolDimensions); // render.sobol_dimensions
     bool solid_angle_area_lights = false; // render.area_light_sampling "solid_angle" (or "area")
-    double texture_cache_mb = 1024; // the texture cache's memory bound (TextureCache)
+    double texture_cache_mb = 1024;       // the texture cache's memory bound (TextureCache)
 };
 
 // docs/estimator.md: which objects are shadow casters and how layers are formed.
@@ -101,7 +103,7 @@ struct Scene {
     // instance's (world from object). Identity for a medium of its own.
     std::vector<Mat4> medium_share, medium_instance;
     std::vector<Light> lights;
-    int environment = -1; // index into lights, or -1 (black)
+    int environment = -1;       // index into lights, or -1 (black)
     LightSampler light_sampler; // which light a point samples (set by finalize)
     // Declared before the accel, which holds pointers to them: destroyed after it.
     std::vector<std::unique_ptr<SurfaceCoverage>> coverages; // cut-out surfaces

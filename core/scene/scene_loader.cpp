@@ -172,7 +172,7 @@ Transform Loader::read_transform(const JsonNode& n) {
 void Loader::read_render(const JsonNode& n) {
     n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop", "frames",
              "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps",
-             "light_selection", "area_light_sampling"});
+             "light_selection", "area_light_sampling", "sobol_dimensions"});
     RenderSettings& s = scene_->settings;
     Camera& c = scene_->camera;
     if (auto r = n.get("resolution")) {
@@ -193,6 +193,7 @@ void Loader::read_render(const JsonNode& n) {
     s.texture_cache_mb = n.number_or("texture_cache_mb", s.texture_cache_mb, 16, 1 << 20);
     s.max_depth = n.integer_or("max_depth", s.max_depth, 1, 1024);
     s.rr_depth = n.integer_or("rr_depth", s.rr_depth, 1, 1024);
+    s.sobol_dimensions = n.integer_or("sobol_dimensions", s.sobol_dimensions, 0, 1 << 16);
     if (auto sd = n.get("seed")) s.seed = sd->uinteger();
     if (auto dl = n.get("direct_lighting")) {
         const std::string v = dl->string();

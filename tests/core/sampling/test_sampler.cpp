@@ -30,6 +30,26 @@ TEST(Sampler, EachDimensionPairIsA02Net) {
     }
 }
 
+// render.sobol_dimensions: with 40 dimensions, dimension pair 30 is a (0,2)-net like the first
+// ones; with the default 16 it comes from the PCG stream and is not.
+TEST(Sampler, DimensionsPastTheSobolCountAreStratifiedOnlyWhenAsked) {
+    for (uint32_t dims : {40u, kDefaultSobolDimensions}) {
+        std::vector<Vec2> pts;
+        for (uint32_t i = 0; i < 16; ++i) {
+            Sampler s({42, 3, 10, 20, i, dims});
+            Vec2 p;
+            for (int d = 0; d <= 30; ++d) p = s.get2d();
+            pts.push_back(p);
+        }
+        std::set<int> cells;
+        for (const Vec2& p : pts) cells.insert(int(p.x * 4) * 4 + int(p.y * 4));
+        if (dims == 40)
+            EXPECT_EQ(cells.size(), 16u);
+        else
+            EXPECT_LT(cells.size(), 16u); // 16 independent points: all 16 cells has p = 16!/16^16
+    }
+}
+
 TEST(Sampler, SameKeySameNumbersDifferentPixelDifferentNumbers) {
     Sampler a({1, 0, 5, 6, 7}), b({1, 0, 5, 6, 7}), c({1, 0, 6, 6, 7}), d({1, 1, 5, 6, 7});
     const Vec2 pa = a.get2d(), pb = b.get2d(), pc = c.get2d(), pd = d.get2d();
