@@ -84,27 +84,27 @@ LightSampler::LightSampler(const std::vector<Light>& lights, const Bounds3& scen
         }
     }
     if (!finite.empty()) {
+        // Each light's bounds once: an area light's are its whole mesh's.
+        std::vector<Bounds3> bounds(lights.size());
+        for (int i : finite) bounds[size_t(i)] = light_bounds(lights[size_t(i)]);
         nodes_.reserve(2 * finite.size());
-        build(finite, 0, finite.size(), lights, power, 0, 0);
+        build(finite, 0, finite.size(), bounds, power, 0, 0);
     }
 }
 
 int LightSampler::build(std::vector<int>& order, size_t begin, size_t end,
-                        const std::vector<Light>& lights, const std::vector<float>& power,
+                        const std::vector<Bounds3>& bounds, const std::vector<float>& power,
                         uint64_t path, int depth) {
     const int index = int(nodes_.size());
     nodes_.emplace_back();
-    if (end - begin == 1 || depth == 63) {
-        // One light per leaf; the depth bound is never reached by the median split below
-        // (log2 of the light count), it only keeps the path in 64 bits.
+    if (end - begin == 1) {
+        // One light per leaf. The median split below halves the lights at every level, so the
+        // depth (and the path's bits) stays under log2 of their count + 1.
         Node& leaf = nodes_[size_t(index)];
         const int l = order[begin];
         leaf.first = l;
-        for (size_t i = begin; i < end; ++i) {
-            leaf.bounds = unite(leaf.bounds, light_bounds(lights[size_t(order[i])]));
-            leaf.power += power[size_t(order[i])];
-        }
-        if (end - begin > 1) leaf.power = power[size_t(l)]; // the others are left out
+        leaf.bounds = bounds[size_t(l)];
+        leaf.power = power[size_t(l)];
         path_[size_t(l)] = path;
         depth_[size_t(l)] = depth;
         return index;
@@ -112,7 +112,7 @@ int LightSampler::build(std::vector<int>& order, size_t begin, size_t end,
     // Median split of the lights' centres along the widest axis of the centres' bounds.
     Bounds3 centres;
     for (size_t i = begin; i < end; ++i) {
-        const Bounds3 b = light_bounds(lights[size_t(order[i])]);
+        const Bounds3& b = bounds[size_t(order[i])];
         centres.extend((b.lo + b.hi) * 0.5f);
     }
     const Vec3 e = centres.hi - centres.lo;
@@ -120,14 +120,13 @@ int LightSampler::build(std::vector<int>& order, size_t begin, size_t end,
     const size_t mid = begin + (end - begin) / 2;
     std::nth_element(order.begin() + long(begin), order.begin() + long(mid),
                      order.begin() + long(end), [&](int a, int b) {
-                         const Bounds3 ba = light_bounds(lights[size_t(a)]),
-                                       bb = light_bounds(lights[size_t(b)]);
+                         const Bounds3 &ba = bounds[size_t(a)], &bb = bounds[size_t(b)];
                          const float ca = ba.lo[axis] + ba.hi[axis], cb = bb.lo[axis] + bb.hi[axis];
                          return ca != cb ? ca < cb : a < b;
                      });
-    const int left = build(order, begin, mid, lights, power, path, depth + 1);
+    const int left = build(order, begin, mid, bounds, power, path, depth + 1);
     const int right =
-        build(order, mid, end, lights, power, path | (uint64_t(1) << depth), depth + 1);
+        build(order, mid, end, bounds, power, path | (uint64_t(1) << depth), depth + 1);
     Node& node = nodes_[size_t(index)];
     node.right = right;
     node.bounds = unite(nodes_[size_t(left)].bounds, nodes_[size_t(right)].bounds);

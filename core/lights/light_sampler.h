@@ -47,7 +47,7 @@ private:
     float importance(const Node& node, const Vec3& p) const;
     // The probability of going left at an inner node whose children are `left` and `right`.
     float left_probability(const Node& left, const Node& right, const Vec3& p) const;
-    int build(std::vector<int>& order, size_t begin, size_t end, const std::vector<Light>& lights,
+    int build(std::vector<int>& order, size_t begin, size_t end, const std::vector<Bounds3>& bounds,
               const std::vector<float>& power, uint64_t path, int depth);
 
     LightSelection mode_ = LightSelection::Uniform;
