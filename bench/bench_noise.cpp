@@ -28,6 +28,7 @@ struct Variant {
     std::string name;
     std::string text;                       // the patched scene
     std::vector<std::vector<float>> images; // per seed: RGB of the region, row-major
+    std::vector<std::vector<float>> layers; // per seed: every layer's RGB over the region
     double seconds = 0;
 };
 
@@ -78,7 +79,7 @@ int main(int argc, char** argv) {
             const auto r = original["render"].value("resolution", std::vector<int>{res, res});
             doc["render"]["resolution"] = {res, res * r[1] / std::max(1, r[0])};
         }
-        variants.push_back({name, doc.dump(), {}, 0});
+        variants.push_back({name, doc.dump(), {}, {}, 0});
     }
     int width = 0, height = 0;
     for (int s = 0; s < seeds; ++s)
@@ -98,31 +99,52 @@ int main(int argc, char** argv) {
                 for (int x = x0; x < x1; ++x)
                     for (int c = 0; c < 3; ++c) rgb.push_back(img.at(x, y, c));
             v.images.push_back(std::move(rgb));
+            const int num_layers = scene->layer_layout.num_layers();
+            std::vector<float> layer_rgb;
+            for (int y = y0; y < y1; ++y)
+                for (int x = x0; x < x1; ++x)
+                    for (int c = 4; c < 4 + 3 * num_layers; ++c)
+                        layer_rgb.push_back(img.at(x, y, c));
+            v.layers.push_back(std::move(layer_rgb));
         }
     std::printf("scene %s: %dx%d, region [%d,%d)x[%d,%d), %d spp, %d seeds\n", scene_path.c_str(),
                 width, height, x0, x1, y0, y1, spp, seeds);
-    std::printf("%-24s %10s %12s %12s %10s %10s %10s\n", "variant", "time s", "variance", "mean",
-                "var ratio", "var@time", "efficiency");
-    double var0 = 0, time0 = 0;
-    for (size_t vi = 0; vi < variants.size(); ++vi) {
-        Variant& v = variants[vi];
-        const size_t n = v.images[0].size();
+    // The last two columns are the layers' (every layer's RGB over the region) variance and
+    // variance at equal time, against the first variant that has layers.
+    std::printf("%-24s %10s %12s %12s %10s %10s %10s %12s %10s\n", "variant", "time s", "variance",
+                "mean", "var ratio", "var@time", "efficiency", "layers var", "l.var@time");
+    // Mean over the values of the per-value variance across seeds, and the mean value.
+    auto variance = [&](const std::vector<std::vector<float>>& images, double* mean) {
+        const size_t n = images[0].size();
         double var = 0, sum = 0;
         for (size_t i = 0; i < n; ++i) {
             double m = 0;
-            for (const auto& im : v.images) m += im[i];
+            for (const auto& im : images) m += im[i];
             m /= seeds;
             double q = 0;
-            for (const auto& im : v.images) q += (im[i] - m) * (im[i] - m);
+            for (const auto& im : images) q += (im[i] - m) * (im[i] - m);
             var += q / (seeds - 1);
             sum += m;
         }
-        var /= double(n);
+        if (mean) *mean = n ? sum / double(n) : 0;
+        return n ? var / double(n) : 0.0;
+    };
+    double var0 = 0, time0 = 0, layer_var0 = -1, layer_time0 = 0;
+    for (size_t vi = 0; vi < variants.size(); ++vi) {
+        Variant& v = variants[vi];
+        double mean = 0;
+        const double var = variance(v.images, &mean);
         const double t = v.seconds / seeds;
         if (vi == 0) var0 = var, time0 = t;
-        std::printf("%-24s %10.3f %12.5g %12.5g %10.3f %10.3f %10.3f\n", v.name.c_str(), t, var,
-                    sum / double(n), var / var0, var * t / (var0 * time0),
-                    (var0 * time0) / (var * t));
+        std::printf("%-24s %10.3f %12.5g %12.5g %10.3f %10.3f %10.3f", v.name.c_str(), t, var, mean,
+                    var / var0, var * t / (var0 * time0), (var0 * time0) / (var * t));
+        if (v.layers[0].empty()) {
+            std::printf(" %12s %10s\n", "-", "-");
+            continue;
+        }
+        const double lv = variance(v.layers, nullptr);
+        if (layer_var0 < 0) layer_var0 = lv, layer_time0 = t;
+        std::printf(" %12.5g %10.3f\n", lv, lv * t / (layer_var0 * layer_time0));
     }
     return 0;
 }

@@ -17,7 +17,13 @@ echo "# $(date -u +%F) $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | c
 "$B" --scene "$ROOT/bench/scenes/many-lights.json" --seeds "$SEEDS" --spp 16 \
   --variant "default (tree)={}" --variant "old=$OLD" \
   --variant 'power={"render":{"light_selection":"power"}}'
-"$B" --scene "$ROOT/scenes/cornell-smoke/scene-n3.json" --seeds "$SEEDS" --spp 16 --resolution 128 \
-  --variant "no casters={\"shadow_layers\":{\"casters\":[]}}" --variant "3 casters={}"
-"$B" --scene "$ROOT/scenes/cornell-smoke/scene.json" --seeds "$SEEDS" --spp 16 --resolution 128 \
-  --variant "no casters={\"shadow_layers\":{\"casters\":[]}}" --variant "1 caster={}"
+# The main image with layers: the same render without casters, then shadow_layers.caster_events
+# auto (the default), light_first, split, and choose (the paper's strategy, before issue 15).
+NONE='no casters={"shadow_layers":{"casters":[]}}'
+ev() { echo "$1={\"shadow_layers\":{\"caster_events\":\"$1\"}}"; }
+EVENTS=(--variant "$NONE" --variant "$(ev auto)" --variant "$(ev light_first)" --variant "$(ev split)" --variant "$(ev choose)")
+"$B" --scene "$ROOT/scenes/cornell-smoke/scene-n3.json" --seeds "$SEEDS" --spp 16 --resolution 128 "${EVENTS[@]}"
+"$B" --scene "$ROOT/scenes/cornell-smoke/scene.json" --seeds "$SEEDS" --spp 16 --resolution 128 "${EVENTS[@]}"
+# A dense plume (density scale 150) seen directly, no catchers; variance inside the plume.
+"$B" --scene "$ROOT/bench/scenes/cornell-smoke-dense.json" --seeds "$SEEDS" --spp 16 \
+  --region 54,35,76,90 "${EVENTS[@]}"

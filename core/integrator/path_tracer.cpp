@@ -287,179 +287,314 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
         spectral.r_path = r;
         spectral.factor = Rgb(1.0f);
     };
+    // Caster events (docs/estimator.md §2.2). Split: a path that has skipped nothing is the
+    // standard render's path, so at a FRESH caster it interacts with weight 1 and leaves the skip
+    // branch, weight 1 too, to be traced after it. Each caster splits that path at most once, so
+    // a sample traces at most one branch per caster. Light first: the event's emission and
+    // next-event estimate are the interact branch's, weight 1, and then the path chooses. "auto"
+    // splits at media (the skip branch, out of the medium, is cheap beside the scattering inside)
+    // and takes the light first at surfaces (there the skip branch is a whole new path).
+    struct Branch {
+        Ray ray;
+        Rgb beta, r;
+        int depth;
+        bool specular;
+        float prev_pdf, cone_width, cone_spread, choice_weight;
+        float resume_t; // a medium event: delta tracking resumes from this distance
+        Vec3 prev_p;
+        CasterState cs;
+        uint64_t ignored_media;
+        SpectralTrack spectral;
+        uint32_t dimension;
+    };
+    Branch branches[kMaxCasters];
+    int num_branches = 0;
+    float resume_t = 0;
+    const CasterEvents events = layers.caster_events;
+    // Light first: the caster met at the current event, whose choice waits for the event's light.
+    int deferred = -1;
+    // Where its skip branch takes its dimensions from: those the event's light used, so the
+    // branch's next events draw from the same stratified dimensions as in "choose".
+    uint32_t deferred_dimension = 0;
+    // A FRESH caster met: true if the path goes on through it. `branch_ray` and `branch_cone`
+    // are where a skip branch starts: past the surface, or at the collision (`t`) in a medium.
+    auto meet_caster = [&](int c, const Ray& branch_ray, float branch_cone, float t) {
+        if (events == CasterEvents::Choose) return skip_caster(c);
+        cs.interacted |= 1u << c;
+        const bool splits = !cs.skipped && num_branches < kMaxCasters &&
+                            (events == CasterEvents::Split ||
+                             (events == CasterEvents::Auto && caster_media_of_[c] != 0));
+        if (!splits) {
+            deferred = c;
+            deferred_dimension = sampler.dimension();
+            return false;
+        }
+        Branch& b = branches[num_branches++];
+        b = {branch_ray,
+             beta,
+             r,
+             depth,
+             specular,
+             prev_pdf,
+             branch_cone,
+             cone_spread,
+             choice_weight,
+             t,
+             prev_p,
+             cs,
+             ignored_media | caster_media_of_[c],
+             spectral,
+             sampler.dimension()};
+        b.cs.interacted &= ~(1u << c);
+        b.cs.skipped |= 1u << c;
+        return false;
+    };
+    // Light first (docs/estimator.md §2.2): the event's emission and next-event estimate are
+    // taken as the interact branch's, with weight 1; then the path chooses how it goes on. True:
+    // it skips, from `beta_event` (the throughput the event was met with).
+    auto choose_after_light = [&](const Rgb& beta_event) {
+        const int c = deferred;
+        deferred = -1;
+        const float p = layers.skip_probability[c];
+        if (rng.uniform() < p) {
+            cs.interacted &= ~(1u << c);
+            cs.skipped |= 1u << c;
+            ignored_media |= caster_media_of_[c];
+            beta = beta_event / p;
+            choice_weight /= p;
+            sampler.set_dimension(deferred_dimension);
+            return true;
+        }
+        beta /= 1 - p;
+        choice_weight /= 1 - p;
+        return false;
+    };
 
     for (;;) {
-        SurfaceHit hit;
-        bool found = intersect(ray, cs.skipped, stats, &hit);
-        // Media along the segment up to the surface; a real collision in a FRESH caster medium
-        // may be skipped, turning it into a null collision, and tracking goes on from there.
-        MediumEvent ev;
-        if (media.size()) {
-            const float tmax = found ? hit.t : 1e30f;
-            float tmin = 0;
-            for (;;) {
-                ev = media.delta_track(ray, tmin, tmax, ignored_media, rng, ts,
-                                       chromatic ? &spectral : nullptr,
-                                       emissive ? &gathered : nullptr);
-                if (emissive) flush_emission();
-                if (chromatic) apply_spectral();
-                if (!ev.collided) break;
-                const int c = scene_.medium_caster[ev.medium];
-                // Alpha counts what the camera meets, skipped or not: the skipped half of the
-                // paths is reweighted in the layers, not in the main image's coverage.
+        for (;;) {
+            SurfaceHit hit;
+            bool found = intersect(ray, cs.skipped, stats, &hit);
+            // Media along the segment up to the surface; a real collision in a FRESH caster medium
+            // may be skipped, turning it into a null collision, and tracking goes on from there.
+            MediumEvent ev;
+            if (media.size()) {
+                const float tmax = found ? hit.t : 1e30f;
+                float tmin = resume_t;
+                resume_t = 0;
+                for (;;) {
+                    ev = media.delta_track(ray, tmin, tmax, ignored_media, rng, ts,
+                                           chromatic ? &spectral : nullptr,
+                                           emissive ? &gathered : nullptr);
+                    if (emissive) flush_emission();
+                    if (chromatic) apply_spectral();
+                    if (!ev.collided) break;
+                    const int c = scene_.medium_caster[ev.medium];
+                    // Alpha counts what the camera meets, skipped or not: the skipped half of the
+                    // paths is reweighted in the layers, not in the main image's coverage.
+                    if (depth == 0) result.alpha = 1;
+                    if (!is_fresh(c) || !meet_caster(c, ray, cone_width, ev.t)) break;
+                    tmin = ev.t;
+                }
+            }
+            if (ev.collided) {
                 if (depth == 0) result.alpha = 1;
-                if (!is_fresh(c) || !skip_caster(c)) break;
-                tmin = ev.t;
-            }
-        }
-        if (ev.collided) {
-            if (depth == 0) result.alpha = 1;
-            record_met(scene_.medium_caster[ev.medium]);
-            on_vertex(scene_.medium_catcher[ev.medium], scene_.medium_caster[ev.medium]);
-            const Medium& m = media.medium(ev.medium);
-            const Vec3 p = ray.at(ev.t);
-            beta *= media.albedo_at(ev.medium, ray, ev.t);
-            if (++depth > settings.max_depth || is_black(beta)) break;
-            const Vec3 wo = -ray.d;
-            const float g = m.g;
-            direct_light(
-                p, Vec3(0.0f), ray.time, cs, tracking, depth, beta, sampler, stats,
-                [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
-                [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out);
-            float pdf;
-            const Vec3 wi = sample_henyey_greenstein(wo, g, sampler.get2d(), &pdf);
-            // f / pdf = 1 for the phase function: beta is unchanged.
-            specular = false;
-            prev_pdf = pdf;
-            prev_p = p;
-            ray = {p, wi, ray.time};
-            cone_width += cone_spread * ev.t;
-            cone_spread += 0.25f;
-        } else if (!found) {
-            if (scene_.environment >= 0) {
-                const Light& env = scene_.lights[scene_.environment];
-                const Rgb le = environment_radiance(env, ray.d);
-                const float w =
-                    emission_weight(environment_pdf(env, ray.d) *
-                                    scene_.light_sampler.pmf(prev_p, scene_.environment));
-                add_emission(beta * le * w, scene_.environment);
-            }
-            break;
-        } else {
-            const SceneObject& obj = scene_.objects[hit.object];
-            const Vec3 p = ray.at(hit.t);
-            const float cone_at_hit = cone_width + cone_spread * hit.t;
-            if (depth == 0 && !obj.visible_to_camera) {
-                // Hidden from the camera: the camera ray goes on as if it were not there.
-                ray.o = p + ray.d * (1e-4f * std::max(1.0f, max_component(max(p, -p))));
-                cone_width = cone_at_hit;
-                continue;
-            }
-            if (depth == 0) result.alpha = 1;
-            if (is_fresh(obj.caster) && skip_caster(obj.caster)) {
-                // Pass through: not a bounce, and MIS still refers to the last real vertex.
-                ray.o = p + ray.d * (1e-4f * std::max(1.0f, max_component(max(p, -p))));
-                cone_width = cone_at_hit;
-                continue;
-            }
-            if (depth == 0) result.alpha = 1;
-            record_met(obj.caster);
-            on_vertex(obj.catcher, obj.caster);
-            // Textured inputs are read into a copy: the BSDF code sees plain numbers.
-            const std::vector<TextureBinding>& textures = scene_.material_textures[obj.material];
-            Material textured;
-            ShadingPoint sp;
-            Vec3 tangent_normal(0, 0, 1);
-            if (!textures.empty()) {
-                textured = scene_.materials[obj.material];
-                sp = shading_point(obj, hit, p, cone_at_hit, ray.time);
-                apply_textures(textures, scene_.textures, sp.tex, &textured, &tangent_normal);
-            }
-            const Material& mat = textures.empty() ? scene_.materials[obj.material] : textured;
-            const Vec3 wo_world = -ray.d;
-            const Vec3 n = hit.ng;
-            if (obj.area_light >= 0) {
-                const Light& light = scene_.lights[obj.area_light];
-                const Rgb le = area_light_emission(light, n, wo_world);
-                if (!is_black(le)) {
-                    const float w =
-                        emission_weight(area_light_pdf(light, prev_p, p, n, hit.primitive) *
-                                        scene_.light_sampler.pmf(prev_p, obj.area_light));
-                    add_emission(beta * le * w, obj.area_light);
+                record_met(scene_.medium_caster[ev.medium]);
+                on_vertex(scene_.medium_catcher[ev.medium], scene_.medium_caster[ev.medium]);
+                const Medium& m = media.medium(ev.medium);
+                const Vec3 p = ray.at(ev.t);
+                const Rgb beta_event = beta;
+                beta *= media.albedo_at(ev.medium, ray, ev.t);
+                // A deferred caster's skip branch resumes tracking from the collision.
+                auto skip_after_light = [&] {
+                    if (deferred < 0 || !choose_after_light(beta_event)) return false;
+                    resume_t = ev.t;
+                    return true;
+                };
+                if (depth + 1 > settings.max_depth || is_black(beta)) {
+                    if (skip_after_light()) continue;
+                    break;
                 }
-            }
-            if (obj.area_light < 0 && !is_black(mat.emission) &&
-                (mat.two_sided || dot(n, wo_world) > 0)) {
-                // A textured emission is no light to sample (scene.cpp): paths gather it alone.
-                add_emission(beta * mat.emission, -1);
-            }
-            if (mat.type == MaterialType::Emission) break; // emitters absorb
-            if (++depth > settings.max_depth) break;
-            // Shading frame: the interpolated normal when the mesh has one.
-            Vec3 ns = n;
-            if (obj.mesh && !obj.mesh->normals.empty()) {
-                const uint32_t* idx = &obj.mesh->indices[3 * hit.primitive];
-                const float w0 = 1 - hit.u - hit.v;
-                Vec3 n0 = obj.mesh->normals[idx[0]], n1 = obj.mesh->normals[idx[1]],
-                     n2 = obj.mesh->normals[idx[2]];
-                if (hit.instance >= 0) {
-                    // Each corner's normal placed as a mesh written out would have it, then
-                    // interpolated: instances shade as the same objects written out.
-                    const Mat4& m = obj.instances[size_t(hit.instance)];
-                    n0 = normalize(Motion::normal(m, n0)), n1 = normalize(Motion::normal(m, n1));
-                    n2 = normalize(Motion::normal(m, n2));
-                }
-                ns = n0 * w0 + n1 * hit.u + n2 * hit.v;
-                if (obj.motion.moves()) ns = Motion::normal(obj.motion.at(ray.time), ns);
-                ns = normalize(ns);
-                if (dot(ns, n) < 0) ns = -ns;
-            }
-            if (tangent_normal.z < 1) ns = bend_normal(ns, n, sp, tangent_normal);
-            const Frame frame(ns);
-            const Vec3 wo = frame.to_local(wo_world);
-            // One rule for light and BSDF sampling (docs/estimator.md §7): a direction counts
-            // only where the geometric and the shading normal agree on its side (reflection or
-            // transmission). Applied to one strategy alone, the two would estimate different
-            // integrals near terminators of smooth-shaded meshes and MIS would converge to
-            // neither; applied to both, shading normals never leak light through the surface.
-            const float cos_wo_geometric = dot(wo_world, n);
-            auto sides_agree = [&](const Vec3& wi_world, const Vec3& wi_local) {
-                const float g = dot(wi_world, n) * cos_wo_geometric;
-                return g != 0 && (g > 0) == (wi_local.z * wo.z > 0);
-            };
-            if (!bsdf_is_delta(mat)) {
+                ++depth;
+                const Vec3 wo = -ray.d;
+                const float g = m.g;
                 direct_light(
-                    p, n, ray.time, cs, tracking, depth, beta, sampler, stats,
-                    [&](const Vec3& wi) {
-                        const Vec3 l = frame.to_local(wi);
-                        if (!sides_agree(wi, l)) return Rgb(0.0f);
-                        return bsdf_eval(mat, wo, l) * std::fabs(l.z);
-                    },
-                    [&](const Vec3& wi) { return bsdf_pdf(mat, wo, frame.to_local(wi)); }, out);
+                    p, Vec3(0.0f), ray.time, cs, tracking, depth, beta, sampler, stats,
+                    [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
+                    [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out);
+                if (skip_after_light()) {
+                    --depth;
+                    continue;
+                }
+                float pdf;
+                const Vec3 wi = sample_henyey_greenstein(wo, g, sampler.get2d(), &pdf);
+                // f / pdf = 1 for the phase function: beta is unchanged.
+                specular = false;
+                prev_pdf = pdf;
+                prev_p = p;
+                ray = {p, wi, ray.time};
+                cone_width += cone_spread * ev.t;
+                cone_spread += 0.25f;
+            } else if (!found) {
+                if (scene_.environment >= 0) {
+                    const Light& env = scene_.lights[scene_.environment];
+                    const Rgb le = environment_radiance(env, ray.d);
+                    const float w =
+                        emission_weight(environment_pdf(env, ray.d) *
+                                        scene_.light_sampler.pmf(prev_p, scene_.environment));
+                    add_emission(beta * le * w, scene_.environment);
+                }
+                break;
+            } else {
+                const SceneObject& obj = scene_.objects[hit.object];
+                const Vec3 p = ray.at(hit.t);
+                const float cone_at_hit = cone_width + cone_spread * hit.t;
+                if (depth == 0 && !obj.visible_to_camera) {
+                    // Hidden from the camera: the camera ray goes on as if it were not there.
+                    ray.o = p + ray.d * (1e-4f * std::max(1.0f, max_component(max(p, -p))));
+                    cone_width = cone_at_hit;
+                    continue;
+                }
+                if (depth == 0) result.alpha = 1;
+                // Pass through: not a bounce, and MIS still refers to the last real vertex.
+                Ray through = ray;
+                through.o = p + ray.d * (1e-4f * std::max(1.0f, max_component(max(p, -p))));
+                if (is_fresh(obj.caster) && meet_caster(obj.caster, through, cone_at_hit, 0.0f)) {
+                    ray = through;
+                    cone_width = cone_at_hit;
+                    continue;
+                }
+                const Rgb beta_event = beta;
+                auto skip_after_light = [&] {
+                    if (deferred < 0 || !choose_after_light(beta_event)) return false;
+                    ray = through;
+                    cone_width = cone_at_hit;
+                    return true;
+                };
+                if (depth == 0) result.alpha = 1;
+                record_met(obj.caster);
+                on_vertex(obj.catcher, obj.caster);
+                // Textured inputs are read into a copy: the BSDF code sees plain numbers.
+                const std::vector<TextureBinding>& textures =
+                    scene_.material_textures[obj.material];
+                Material textured;
+                ShadingPoint sp;
+                Vec3 tangent_normal(0, 0, 1);
+                if (!textures.empty()) {
+                    textured = scene_.materials[obj.material];
+                    sp = shading_point(obj, hit, p, cone_at_hit, ray.time);
+                    apply_textures(textures, scene_.textures, sp.tex, &textured, &tangent_normal);
+                }
+                const Material& mat = textures.empty() ? scene_.materials[obj.material] : textured;
+                const Vec3 wo_world = -ray.d;
+                const Vec3 n = hit.ng;
+                if (obj.area_light >= 0) {
+                    const Light& light = scene_.lights[obj.area_light];
+                    const Rgb le = area_light_emission(light, n, wo_world);
+                    if (!is_black(le)) {
+                        const float w =
+                            emission_weight(area_light_pdf(light, prev_p, p, n, hit.primitive) *
+                                            scene_.light_sampler.pmf(prev_p, obj.area_light));
+                        add_emission(beta * le * w, obj.area_light);
+                    }
+                }
+                if (obj.area_light < 0 && !is_black(mat.emission) &&
+                    (mat.two_sided || dot(n, wo_world) > 0)) {
+                    // A textured emission is no light to sample (scene.cpp): paths gather it alone.
+                    add_emission(beta * mat.emission, -1);
+                }
+                if (mat.type == MaterialType::Emission || depth + 1 > settings.max_depth) {
+                    if (skip_after_light()) continue;
+                    break; // emitters absorb
+                }
+                ++depth;
+                // Shading frame: the interpolated normal when the mesh has one.
+                Vec3 ns = n;
+                if (obj.mesh && !obj.mesh->normals.empty()) {
+                    const uint32_t* idx = &obj.mesh->indices[3 * hit.primitive];
+                    const float w0 = 1 - hit.u - hit.v;
+                    Vec3 n0 = obj.mesh->normals[idx[0]], n1 = obj.mesh->normals[idx[1]],
+                         n2 = obj.mesh->normals[idx[2]];
+                    if (hit.instance >= 0) {
+                        // Each corner's normal placed as a mesh written out would have it, then
+                        // interpolated: instances shade as the same objects written out.
+                        const Mat4& m = obj.instances[size_t(hit.instance)];
+                        n0 = normalize(Motion::normal(m, n0)),
+                        n1 = normalize(Motion::normal(m, n1));
+                        n2 = normalize(Motion::normal(m, n2));
+                    }
+                    ns = n0 * w0 + n1 * hit.u + n2 * hit.v;
+                    if (obj.motion.moves()) ns = Motion::normal(obj.motion.at(ray.time), ns);
+                    ns = normalize(ns);
+                    if (dot(ns, n) < 0) ns = -ns;
+                }
+                if (tangent_normal.z < 1) ns = bend_normal(ns, n, sp, tangent_normal);
+                const Frame frame(ns);
+                const Vec3 wo = frame.to_local(wo_world);
+                // One rule for light and BSDF sampling (docs/estimator.md §7): a direction counts
+                // only where the geometric and the shading normal agree on its side (reflection or
+                // transmission). Applied to one strategy alone, the two would estimate different
+                // integrals near terminators of smooth-shaded meshes and MIS would converge to
+                // neither; applied to both, shading normals never leak light through the surface.
+                const float cos_wo_geometric = dot(wo_world, n);
+                auto sides_agree = [&](const Vec3& wi_world, const Vec3& wi_local) {
+                    const float g = dot(wi_world, n) * cos_wo_geometric;
+                    return g != 0 && (g > 0) == (wi_local.z * wo.z > 0);
+                };
+                if (!bsdf_is_delta(mat)) {
+                    direct_light(
+                        p, n, ray.time, cs, tracking, depth, beta, sampler, stats,
+                        [&](const Vec3& wi) {
+                            const Vec3 l = frame.to_local(wi);
+                            if (!sides_agree(wi, l)) return Rgb(0.0f);
+                            return bsdf_eval(mat, wo, l) * std::fabs(l.z);
+                        },
+                        [&](const Vec3& wi) { return bsdf_pdf(mat, wo, frame.to_local(wi)); }, out);
+                }
+                if (skip_after_light()) {
+                    --depth;
+                    continue;
+                }
+                const float u_lobe = sampler.get1d();
+                BsdfSample bs;
+                if (!bsdf_sample(mat, wo, u_lobe, sampler.get2d(), &bs)) break;
+                const Vec3 wi = frame.to_world(bs.wi);
+                if (!sides_agree(wi, bs.wi)) break;
+                beta *= bs.weight;
+                specular = bs.delta;
+                prev_pdf = bs.pdf;
+                prev_p = p;
+                ray = {offset_origin(p, n, wi), wi, ray.time};
+                cone_width = cone_at_hit;
+                if (!bs.delta)
+                    cone_spread += mat.type == MaterialType::Diffuse ? 0.25f : 0.5f * mat.roughness;
             }
-            const float u_lobe = sampler.get1d();
-            BsdfSample bs;
-            if (!bsdf_sample(mat, wo, u_lobe, sampler.get2d(), &bs)) break;
-            const Vec3 wi = frame.to_world(bs.wi);
-            if (!sides_agree(wi, bs.wi)) break;
-            beta *= bs.weight;
-            specular = bs.delta;
-            prev_pdf = bs.pdf;
-            prev_p = p;
-            ray = {offset_origin(p, n, wi), wi, ray.time};
-            cone_width = cone_at_hit;
-            if (!bs.delta)
-                cone_spread += mat.type == MaterialType::Diffuse ? 0.25f : 0.5f * mat.roughness;
+            if (is_black(beta)) break;
+            // Russian roulette on the throughput, after a few events.
+            if (depth >= settings.rr_depth) {
+                // On the physical throughput: the skip/interact weights (2x each at p = 1/2) must
+                // not keep paths alive longer than in a standard render.
+                const float q = std::max(0.05f, 1 - max_component(beta) / choice_weight);
+                if (rng.uniform() < q) break;
+                beta /= 1 - q;
+            }
         }
-        if (is_black(beta)) break;
-        // Russian roulette on the throughput, after a few events.
-        if (depth >= settings.rr_depth) {
-            // On the physical throughput: the skip/interact weights (2x each at p = 1/2) must not
-            // keep paths alive longer than in a standard render.
-            const float q = std::max(0.05f, 1 - max_component(beta) / choice_weight);
-            if (rng.uniform() < q) break;
-            beta /= 1 - q;
-        }
+        if (num_branches == 0) break;
+        const Branch& b = branches[--num_branches];
+        ray = b.ray;
+        beta = b.beta;
+        r = b.r;
+        depth = b.depth;
+        specular = b.specular;
+        prev_pdf = b.prev_pdf;
+        cone_width = b.cone_width;
+        cone_spread = b.cone_spread;
+        choice_weight = b.choice_weight;
+        resume_t = b.resume_t;
+        prev_p = b.prev_p;
+        cs = b.cs;
+        ignored_media = b.ignored_media;
+        spectral = b.spectral;
+        sampler.set_dimension(b.dimension);
     }
     stats.density_lookups += ts.density_lookups;
     if (excluded)

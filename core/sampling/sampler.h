@@ -34,6 +34,10 @@ public:
     // not move renders the same numbers with or without a shutter.
     float time1d() const;
     Pcg32& rng() { return rng_; }
+    // The next numbered dimension. A path that splits (docs/estimator.md §2.2) rewinds it, so
+    // each branch draws its events from the same stratified dimensions.
+    uint32_t dimension() const { return dimension_; }
+    void set_dimension(uint32_t d) { dimension_ = d; }
 
 private:
     uint64_t pixel_hash_;

@@ -44,6 +44,9 @@ struct RenderSettings {
     double texture_cache_mb = 1024;       // the texture cache's memory bound (TextureCache)
 };
 
+// How a path goes on at its first event with a FRESH caster (docs/estimator.md §2.2).
+enum class CasterEvents { Auto, Choose, Split, LightFirst };
+
 // docs/estimator.md: which objects are shadow casters and how layers are formed.
 struct ShadowLayerSettings {
     std::vector<int> casters;            // object indices, in caster order
@@ -57,6 +60,8 @@ struct ShadowLayerSettings {
     bool split_by_light = false;        // a layer per light (DVP19's optional axes)
     bool split_direct_indirect = false; // a layer for light reaching the first vertex, and the rest
     std::vector<uint32_t> disabled_layers; // set by a bootstrap pass
+    // shadow_layers.caster_events (docs/estimator.md §2.2).
+    CasterEvents caster_events = CasterEvents::Auto;
 };
 
 enum class ObjectKind { Surface, Medium };

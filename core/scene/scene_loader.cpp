@@ -917,7 +917,7 @@ void Loader::read_light(const JsonNode& n) {
 
 void Loader::read_shadow_layers(const JsonNode& n) {
     n.allow({"casters", "skip_probability", "max_order", "catchers", "no_self_shadow",
-             "prune_threshold", "bootstrap_spp", "aovs", "split"});
+             "prune_threshold", "bootstrap_spp", "aovs", "split", "caster_events"});
     ShadowLayerSettings& sl = scene_->shadow_layers;
     sl.prune_threshold = float(n.number_or("prune_threshold", 0, 0, 1));
     sl.bootstrap_spp = n.integer_or("bootstrap_spp", 0, 0, 1 << 16);
@@ -956,6 +956,19 @@ void Loader::read_shadow_layers(const JsonNode& n) {
                 (*a)[i].fail("unknown AOV '" + v +
                              "'; allowed: shadow_ratio, scattered, zero_radiance");
         }
+    }
+    if (auto e = n.get("caster_events")) {
+        const std::string v = e->string();
+        if (v == "auto")
+            sl.caster_events = CasterEvents::Auto;
+        else if (v == "split")
+            sl.caster_events = CasterEvents::Split;
+        else if (v == "choose")
+            sl.caster_events = CasterEvents::Choose;
+        else if (v == "light_first")
+            sl.caster_events = CasterEvents::LightFirst;
+        else
+            e->fail("unknown caster_events '" + v + "'; allowed: auto, split, light_first, choose");
     }
     const float p = float(n.number_or("skip_probability", 0.5, 0.01, 0.99));
     scene_->shadow_layers.max_order = n.integer_or("max_order", 0, 0, kMaxCasters);

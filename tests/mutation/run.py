@@ -21,7 +21,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 TESTS = ":".join([
-    "ShadowLayers.*", "Kinds/Identity.*", "ShadowControls.*", "ShadingNormals.*",
+    "ShadowLayers.*", "Kinds/Identity.*", "Kinds/IdentityCasterEvents.*", "ShadowControls.*", "ShadingNormals.*",
     "InvalidSamples.*", "ScatteredAov.*", "MeshBoundedMedium.*", "Furnace.*",
     "SingleScattering.*", "Transmittance.*", "*Bsdf*", "ChromaticMedia.*", "EmissiveMedia.*",
     "AlphaCutouts.*", "AreaLight.*",
@@ -38,14 +38,32 @@ MUTATIONS = [
      "core/materials/lobes.cpp",
      "    return mf::pdf_visible(wo, h, a) / (4 * std::fabs(dot(wo, h)));\n",
      "    return mf::pdf_visible(wo, h, a) / (4 * std::fabs(wo.z));\n"),
-    ("skip-weight+5%", "the skipped branch's weight 1/p is 5% too large", PT,
+    ("skip-weight+5%", "the skipped branch's weight 1/p is 5% too large (choose)", PT,
      "            beta /= p;\n", "            beta /= p / 1.05f;\n"),
-    ("skip-weight-5%", "the skipped branch's weight 1/p is 5% too small", PT,
+    ("skip-weight-5%", "the skipped branch's weight 1/p is 5% too small (choose)", PT,
      "            beta /= p;\n", "            beta /= p / 0.95f;\n"),
-    ("interact-weight+5%", "the interacted branch's weight 1/(1-p) is 5% too large", PT,
-     "        beta /= 1 - p;\n", "        beta /= (1 - p) / 1.05f;\n"),
+    ("interact-weight+5%", "the interacted branch's weight 1/(1-p) is 5% too large (choose)", PT,
+     "        cs.interacted |= 1u << c;\n        beta /= 1 - p;\n",
+     "        cs.interacted |= 1u << c;\n        beta /= (1 - p) / 1.05f;\n"),
+    ("light-first-skip-weight+5%", "light first: the skip branch's weight 1/p is 5% too large", PT,
+     "            beta = beta_event / p;\n", "            beta = beta_event / p * 1.05f;\n"),
+    ("light-first-skip-keeps-albedo", "light first: a medium's skip branch keeps the albedo", PT,
+     "            beta = beta_event / p;\n", "            beta = beta / p;\n"),
+    ("light-first-interact-weight-5%", "light first: the interact continuation's 1/(1-p) is 5% too small", PT,
+     "        beta /= 1 - p;\n        choice_weight /= 1 - p;\n        return false;\n    };\n\n    for (;;) {\n",
+     "        beta /= (1 - p) / 0.95f;\n        choice_weight /= 1 - p;\n        return false;\n    };\n\n    for (;;) {\n"),
+    ("light-first-light-weighted", "light first: the event's light also gets 1/(1-p)", PT,
+     "                const Rgb beta_event = beta;\n                auto skip_after_light",
+     "                if (deferred >= 0) beta /= 1 - layers.skip_probability[deferred];\n"
+     "                const Rgb beta_event = beta;\n                auto skip_after_light"),
+    ("split-branch-weight+5%", "split: the skip branch's weight is 5% too large", PT,
+     "        b.cs.skipped |= 1u << c;\n", "        b.cs.skipped |= 1u << c;\n        b.beta *= 1.05f;\n"),
+    ("split-branch-still-interacted", "split: the skip branch keeps the caster INTERACTED", PT,
+     "        b.cs.interacted &= ~(1u << c);\n", ""),
+    ("split-branch-keeps-medium", "split: the skip branch still tracks the skipped medium", PT,
+     "ignored_media | caster_media_of_[c]", "ignored_media"),
     ("loss-factor-dropped", "w_C forgets the factor alpha_c of partial casters outside C", PT,
-     "                w *= sr.partial_alpha[i];\n", "                w *= 1;\n"),
+     ": sr.partial_alpha[i];\n", ": Rgb(1.0f);\n"),
     ("mutual-layers-x1.05", "layers of two or more casters are 5% too bright", PT,
      "        if (!is_black(w)) out.push_back({mask, value * w, interacted, split});",
      "        if (std::popcount(mask) > 1) w *= 1.05f;\n"
@@ -89,8 +107,8 @@ MUTATIONS = [
      PT, "        if (dist > 0) dir = to / dist;\n", "        if (dist > 0) dir = ls.wi;\n"),
     ("ratio-tracking-biased", "ratio tracking's transmittance slightly too high",
      "core/media/tracking.cpp",
-     "            tr *= Rgb(1.0f) - med.chroma * (med.sigma_t(ray.at(t)) / s.sigma_major);\n",
-     "            tr *= Rgb(1.0f) - med.chroma * (0.97f * med.sigma_t(ray.at(t)) / s.sigma_major);\n"),
+     "            tr *= Rgb(1.0f) - med.chroma * (med.sigma_t(ray.at(t), ray.time) / s.sigma_major);\n",
+     "            tr *= Rgb(1.0f) - med.chroma * (0.97f * med.sigma_t(ray.at(t), ray.time) / s.sigma_major);\n"),
 ]
 
 # The farm's tests (in-process coordinator and real processes on loopback).

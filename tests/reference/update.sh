@@ -7,7 +7,7 @@ BUILD=${1:-build}
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 # References say only "nothing changed", never "this is right": they may be replaced only by
 # a renderer that passes the tests that do not trust it (identities, furnace, closed forms).
-CORRECTNESS="ShadowLayers.*:Kinds/Identity.*:ShadowControls.*:ShadingNormals.*:InvalidSamples.*"
+CORRECTNESS="ShadowLayers.*:Kinds/Identity.*:Kinds/IdentityCasterEvents.*:ShadowControls.*:ShadingNormals.*:InvalidSamples.*"
 CORRECTNESS+=":Furnace.*:SingleScattering.*:Transmittance.*:PointLight.*"
 if ! "$BUILD/tests/umbra_tests" --gtest_filter="$CORRECTNESS" --gtest_brief=1 >/tmp/umbra-update-check.log 2>&1; then
   grep -E '^\[  FAILED  \]' /tmp/umbra-update-check.log | sort -u >&2 || true

@@ -336,7 +336,7 @@ std::vector<Case> cases() {
                  {"blocks", "smoke"},
                  {"smoke"},
                  768,
-                 384});
+                 512});
     {
         // Two lamps, split by light: each split of the block's layer is the identity with the
         // other lamp dark (black keeps its geometry and removes its emission).
@@ -372,16 +372,19 @@ std::string layer_name(std::vector<std::string> names) {
     return s;
 }
 
-class Identity : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
-
-TEST_P(Identity, LayerEqualsInclusionExclusionOfStandardRenders) {
-    const auto& [name, with_catchers] = GetParam();
+// `events`: shadow_layers.caster_events, empty for the default (docs/estimator.md §2.2).
+void check_identity(const std::string& name, bool with_catchers, const std::string& events) {
     const Case& c = find_case(name);
     IdentityOptions o;
     o.spp = with_catchers ? c.spp_catchers : c.spp;
     o.split = c.split;
     o.resolution = c.resolution;
     std::string doc = c.json;
+    if (!events.empty()) {
+        json j = json::parse(doc);
+        j["shadow_layers"]["caster_events"] = events;
+        doc = j.dump();
+    }
     std::unique_ptr<Scene> scene;
     if (with_catchers) {
         json j = json::parse(doc);
@@ -395,6 +398,22 @@ TEST_P(Identity, LayerEqualsInclusionExclusionOfStandardRenders) {
         o.pixels = [s](int x, int y) { return camera_sees_only(*s, x, y, "floor"); };
     }
     expect_identity(doc, c.casters, layer_name(c.layer), terms_for(c), o);
+}
+
+class Identity : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
+
+TEST_P(Identity, LayerEqualsInclusionExclusionOfStandardRenders) {
+    check_identity(std::get<0>(GetParam()), std::get<1>(GetParam()), "");
+}
+
+// The strategies "auto" does not use on a kind of caster: splitting at surfaces, light first in
+// media, and the paper's plain choice, on the cases that exercise them (mutual shadows, emitting
+// and chromatic casters, glass, cut-outs, motion, instances).
+class IdentityCasterEvents
+    : public ::testing::TestWithParam<std::tuple<std::string, bool, std::string>> {};
+
+TEST_P(IdentityCasterEvents, LayerEqualsInclusionExclusionOfStandardRenders) {
+    check_identity(std::get<0>(GetParam()), std::get<1>(GetParam()), std::get<2>(GetParam()));
 }
 
 std::string case_name(const ::testing::TestParamInfo<std::tuple<std::string, bool>>& info) {
@@ -413,6 +432,28 @@ INSTANTIATE_TEST_SUITE_P(
                                          "InstancedMediumCaster"),
                        ::testing::Bool()),
     case_name);
+
+INSTANTIATE_TEST_SUITE_P(
+    Kinds, IdentityCasterEvents,
+    ::testing::Values(std::make_tuple("GlassCaster", false, "split"),
+                      std::make_tuple("TwoSidedEmissiveCaster", true, "split"),
+                      std::make_tuple("MaxDepthOneMutual", false, "split"),
+                      std::make_tuple("AlphaCardCaster", false, "split"),
+                      std::make_tuple("InstancedMeshCaster", false, "split"),
+                      std::make_tuple("VdbCaster", false, "light_first"),
+                      std::make_tuple("VdbCaster", true, "light_first"),
+                      std::make_tuple("EmissiveVdbCaster", false, "light_first"),
+                      std::make_tuple("ChromaticFogCaster", false, "light_first"),
+                      std::make_tuple("VelocityBlurredVdbCaster", false, "light_first"),
+                      std::make_tuple("MovingCasters", true, "light_first"),
+                      std::make_tuple("VdbCaster", false, "choose"),
+                      std::make_tuple("GlassCaster", true, "choose"),
+                      std::make_tuple("MaxDepthTwo", false, "choose")),
+    [](const ::testing::TestParamInfo<std::tuple<std::string, bool, std::string>>& info) {
+        std::string events = std::get<2>(info.param);
+        events.erase(std::remove(events.begin(), events.end(), '_'), events.end());
+        return std::get<0>(info.param) + (std::get<1>(info.param) ? "WithCatchers" : "") + events;
+    });
 
 } // namespace
 } // namespace umbra::test

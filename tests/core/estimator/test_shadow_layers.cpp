@@ -190,5 +190,54 @@ TEST(ShadowLayers, AlphaCountsSkippedCasters) {
     EXPECT_EQ(img.at(0, 0, 3), 0.0f); // the corner sees nothing
 }
 
+// The main image's per-pixel variance across kSeeds seeds (mean over pixels and RGB) of the
+// stage with a fog and a block in view, both casters, under `events` (docs/estimator.md §2.2);
+// "none": the standard render, no casters.
+double main_image_variance(const std::string& events) {
+    auto doc = nlohmann::json::parse(stage(kFog + kSolid));
+    doc["render"]["spp"] = 8;
+    doc["render"]["resolution"] = {32, 32};
+    SceneEdits e;
+    e.override_casters = true;
+    if (events != "none") {
+        e.casters = {"fog", "block"};
+        doc["shadow_layers"]["caster_events"] = events;
+    }
+    std::vector<Image> images;
+    for (int k = 0; k < kSeeds; ++k) images.push_back(render_with(doc.dump(), e, 500 + k));
+    double var = 0;
+    const int w = images[0].width, h = images[0].height;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) {
+                double m = 0, q = 0;
+                for (const Image& im : images) m += im.at(x, y, c);
+                m /= kSeeds;
+                for (const Image& im : images) q += (im.at(x, y, c) - m) * (im.at(x, y, c) - m);
+                var += q / (kSeeds - 1);
+            }
+    return var / (3.0 * w * h);
+}
+
+TEST(ShadowLayers, CasterEventsKeepTheMainImageNearlyAsCleanAsTheStandardRender) {
+    const double none = main_image_variance("none");
+    const double choose = main_image_variance("choose");
+    const double split = main_image_variance("split");
+    const double light_first = main_image_variance("light_first");
+    const double automatic = main_image_variance("auto");
+    std::printf("main-image variance: standard %g, choose %g, light_first %g, split %g, auto %g\n",
+                none, choose, light_first, split, automatic);
+    // Choosing (the paper's strategy) doubles the weight of what the camera sees of a caster
+    // half of the time: clearly noisier. This is what the others are measured against.
+    EXPECT_GT(choose, 1.5 * none);
+    // Split: the unskipped path is the standard render's, so only float rounding separates
+    // the two (the same seeds, the same dimensions).
+    EXPECT_NEAR(split / none, 1.0, 0.05);
+    // Light first: what the camera sees directly lit is counted once, with weight 1.
+    EXPECT_LT(light_first, 0.5 * choose);
+    // Auto splits at the fog and takes the light first at the block.
+    EXPECT_LT(automatic, 0.8 * light_first);
+}
+
 } // namespace
 } // namespace umbra::test
