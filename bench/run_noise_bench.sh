@@ -1,19 +1,25 @@
 #!/usr/bin/env bash
 # Noise at equal time (issue 15), each scene's variants rendered side by side in one run
-# (umbra_bench_noise interleaves the seeds): light selection and area-light sampling against
-# the strategy before them ("old": uniform selection, sampling by area), and the main image
-# with layers against the same render without casters.
+# (umbra_bench_noise interleaves the seeds): light selection, area-light and medium light
+# sampling against the strategy before them ("old": uniform selection, sampling by area,
+# distance sampling alone in media), and the main image with layers, under each
+# shadow_layers.caster_events, against the same render without casters.
 # Usage: bench/run_noise_bench.sh [BUILD_DIR] [SEEDS]
 set -euo pipefail
 BUILD=${1:-build}
 SEEDS=${2:-8}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 B="$BUILD/bench/umbra_bench_noise"
-OLD='{"render":{"light_selection":"uniform","area_light_sampling":"area"}}'
+OLD='{"render":{"light_selection":"uniform","area_light_sampling":"area","medium_light_sampling":"distance"}}'
+DIST='{"render":{"medium_light_sampling":"distance"}}'
 SA='{"render":{"area_light_sampling":"solid_angle"}}'
 echo "# $(date -u +%F) $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
 "$B" --scene "$ROOT/bench/scenes/cornell-fog.json" --seeds "$SEEDS" --spp 16 \
-  --variant "default={}" --variant "old=$OLD" --variant "solid angle=$SA"
+  --variant "default={}" --variant "old=$OLD" --variant "distance=$DIST" --variant "solid angle=$SA"
+# The same away from the lamp (rows 16 and below): the halo and the walls, without the lamp's
+# own pixels.
+"$B" --scene "$ROOT/bench/scenes/cornell-fog.json" --seeds "$SEEDS" --spp 16 --region 0,16,128,128 \
+  --variant "default={}" --variant "old=$OLD" --variant "distance=$DIST"
 "$B" --scene "$ROOT/bench/scenes/many-lights.json" --seeds "$SEEDS" --spp 16 \
   --variant "default (tree)={}" --variant "old=$OLD" \
   --variant 'power={"render":{"light_selection":"power"}}'

@@ -126,7 +126,7 @@ template <class F, class P>
 void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
                               const CasterState& cs, bool tracking, int depth, const Rgb& beta,
                               Sampler& sampler, RenderStats& stats, const F& f, const P& pdf,
-                              ContributionList& out) const {
+                              ContributionList& out, const EquiangularSegment* eq, float t) const {
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
     float select_pmf;
@@ -172,11 +172,125 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
     shadow_ray(origin, dir, dist, time, scs, sampler.rng(), stats, &sr);
     if (is_black(sr.common)) return;
     const float light_pdf = ls.pdf * select_pmf;
-    const float w = light.is_delta() || strategy == DirectLighting::LightOnly
-                        ? 1.0f
-                        : power_heuristic(light_pdf, pdf(ls.wi));
+    float w = light.is_delta() || strategy == DirectLighting::LightOnly
+                  ? 1.0f
+                  : power_heuristic(light_pdf, pdf(ls.wi));
+    if (eq && aims_at(light)) {
+        // MIS over the collision's distance against equiangular sampling of the same light
+        // point (docs/estimator.md §3.0): distance sampling chose t with sigma_t T and the light
+        // here; equiangular chose the light at the ray's origin and then t.
+        const float p_distance = eq->sigma_t * std::exp(-eq->sigma_t * (t - eq->a)) * select_pmf;
+        const float p_equiangular =
+            scene_.light_sampler.pmf(eq->o, picked) * equiangular_pdf(*eq, p + ls.wi * ls.dist, t);
+        w *= power_heuristic(p_distance, p_equiangular);
+    }
     distribute(beta * fv * ls.li * sr.common * (w / light_pdf), cs.skipped | sr.zero,
                cs.interacted | cs.met | emitter, scene_.split_of(int(li), depth), sr, out);
+}
+
+bool PathTracer::aims_at(const Light& light) const {
+    return light.type == LightType::Point || light.type == LightType::Spot ||
+           (light.type == LightType::Area && !light.solid_angle_sampling);
+}
+
+PathTracer::EquiangularSegment PathTracer::equiangular_segment(const Ray& ray, float tmin,
+                                                               float tmax, uint64_t ignored_media,
+                                                               bool tracking) const {
+    EquiangularSegment seg;
+    const MediumSet& media = *scene_.medium_set;
+    if (media.chromatic()) return seg;
+    const uint64_t along = media.overlapping(ray, tmax) & ~ignored_media;
+    if (along == 0 || (along & (along - 1))) return seg; // none, or several media
+    const int m = __builtin_ctzll(along);
+    const Medium& medium = media.medium(m);
+    // A caster's events are choices, and a catcher's first vertex starts tracking: both stay
+    // with distance sampling alone.
+    if (!medium.homogeneous() || medium.emissive || scene_.medium_caster[m] >= 0 ||
+        (scene_.medium_catcher[m] && !tracking))
+        return seg;
+    float a = 0, b = 0, sigma = 0;
+    int pieces = 0;
+    MajorantLambda visit([&](const MajorantSegment& s) {
+        a = s.t0, b = s.t1, sigma = s.sigma_major;
+        return ++pieces < 2;
+    });
+    medium.march(media.local_ray(m, ray), tmin, tmax, visit);
+    if (pieces != 1 || !(b > a) || !(sigma > 0)) return seg;
+    seg.medium = m;
+    seg.o = ray.o, seg.d = ray.d;
+    seg.a = a, seg.b = b, seg.sigma_t = sigma;
+    return seg;
+}
+
+float PathTracer::equiangular_pdf(const EquiangularSegment& seg, const Vec3& y, float t) {
+    const float delta = dot(y - seg.o, seg.d);
+    const float h = length(seg.o + seg.d * delta - y);
+    if (!(h > 0) || t < seg.a || t > seg.b) return 0;
+    const float theta_a = std::atan2(seg.a - delta, h), theta_b = std::atan2(seg.b - delta, h);
+    if (!(theta_b > theta_a)) return 0;
+    return h / ((theta_b - theta_a) * (h * h + (t - delta) * (t - delta)));
+}
+
+void PathTracer::equiangular_light(const EquiangularSegment& seg, float time, float g,
+                                   const Rgb& albedo, const CasterState& cs, bool tracking,
+                                   int depth, const Rgb& beta, Sampler& sampler, RenderStats& stats,
+                                   ContributionList& out) const {
+    const float u_light = sampler.get1d();
+    const Vec2 u = sampler.get2d();
+    const float u_t = sampler.get1d();
+    float pmf0;
+    const int picked = scene_.light_sampler.sample(seg.o, u_light, &pmf0);
+    if (picked < 0 || !(pmf0 > 0)) return;
+    const Light& light = scene_.lights[size_t(picked)];
+    // Distance sampling alone covers the other lights; BSDF-only lighting samples no light.
+    if (!aims_at(light)) return;
+    const DirectLighting strategy = scene_.settings.direct_lighting;
+    if (strategy == DirectLighting::BsdfOnly && !light.is_delta()) return;
+    uint32_t emitter = 0;
+    if (light.object >= 0) {
+        const int c = scene_.objects[light.object].caster;
+        if (c >= 0) {
+            if (cs.skipped >> c & 1) return;
+            emitter = 1u << c;
+        }
+    }
+    // The light point, from the ray's origin: where it is seen from does not move it (aims_at).
+    LightSample l0;
+    l0.dist = 0;
+    sample_light(light, seg.o, u, &l0, time);
+    if (!(l0.dist > 0) || std::isinf(l0.dist)) return;
+    const Vec3 y = seg.o + l0.wi * l0.dist;
+    const float delta = dot(y - seg.o, seg.d);
+    const float h = length(seg.o + seg.d * delta - y);
+    if (!(h > 0)) return;
+    const float theta_a = std::atan2(seg.a - delta, h), theta_b = std::atan2(seg.b - delta, h);
+    if (!(theta_b > theta_a)) return;
+    const float t =
+        std::clamp(delta + h * std::tan(theta_a + u_t * (theta_b - theta_a)), seg.a, seg.b);
+    const float pdf_t = equiangular_pdf(seg, y, t);
+    if (!(pdf_t > 0)) return;
+    const Vec3 x = seg.o + seg.d * t;
+    LightSample ls;
+    if (!sample_light(light, x, u, &ls, time) || ls.pdf <= 0) return;
+    const float phase = henyey_greenstein(dot(-seg.d, ls.wi), g);
+    CasterState scs = tracking ? cs : CasterState{0, ~0u, 0};
+    scs.interacted |= emitter;
+    ShadowResult sr;
+    shadow_ray(x, ls.wi, ls.dist, time, scs, sampler.rng(), stats, &sr);
+    if (is_black(sr.common)) return;
+    const float select_pmf = scene_.light_sampler.pmf(x, picked);
+    const float w_light = light.is_delta() || strategy == DirectLighting::LightOnly
+                              ? 1.0f
+                              : power_heuristic(ls.pdf * select_pmf, phase);
+    const float transmittance = std::exp(-seg.sigma_t * (t - seg.a));
+    const float w = power_heuristic(pmf0 * pdf_t, seg.sigma_t * transmittance * select_pmf);
+    // sigma_s T f L / (pmf pdf_t pdf_light): the in-scattered light at x, per unit length.
+    const Rgb value =
+        beta * albedo *
+        (seg.sigma_t * transmittance * phase * w_light * w / (pmf0 * pdf_t * ls.pdf)) * ls.li *
+        sr.common;
+    distribute(value, cs.skipped | sr.zero, cs.interacted | cs.met | emitter,
+               scene_.split_of(picked, depth), sr, out);
 }
 
 PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
@@ -377,10 +491,55 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             // Media along the segment up to the surface; a real collision in a FRESH caster medium
             // may be skipped, turning it into a null collision, and tracking goes on from there.
             MediumEvent ev;
+            EquiangularSegment eq;
+            bool emission_taken = false; // the light at the segment's end is already counted
+            bool aimed = false;
             if (media.size()) {
                 const float tmax = found ? hit.t : 1e30f;
                 float tmin = resume_t;
                 resume_t = 0;
+                if (settings.equiangular)
+                    eq = equiangular_segment(ray, tmin, tmax, ignored_media, tracking);
+                if (eq.medium >= 0) {
+                    // The light the segment ends on (an area light, or the environment) comes
+                    // with the medium's exact transmittance, whether or not the path collides
+                    // below, instead of only on the paths that fly through (docs/estimator.md
+                    // §3.0): a lamp seen through fog is no longer all or nothing.
+                    const float transmittance = std::exp(-eq.sigma_t * (eq.b - eq.a));
+                    if (found) {
+                        const SceneObject& obj = scene_.objects[hit.object];
+                        if (obj.area_light >= 0 && !is_fresh(obj.caster) &&
+                            (depth > 0 || obj.visible_to_camera)) {
+                            const Light& light = scene_.lights[obj.area_light];
+                            const Vec3 p = ray.at(hit.t);
+                            const Rgb le = area_light_emission(light, hit.ng, -ray.d);
+                            const float w = emission_weight(
+                                area_light_pdf(light, prev_p, p, hit.ng, hit.primitive) *
+                                scene_.light_sampler.pmf(prev_p, obj.area_light));
+                            add_emission(beta * le * (w * transmittance), obj.area_light);
+                            emission_taken = true;
+                        }
+                    } else if (scene_.environment >= 0) {
+                        const Light& env = scene_.lights[scene_.environment];
+                        const float w =
+                            emission_weight(environment_pdf(env, ray.d) *
+                                            scene_.light_sampler.pmf(prev_p, scene_.environment));
+                        add_emission(beta * environment_radiance(env, ray.d) * (w * transmittance),
+                                     scene_.environment);
+                        emission_taken = true;
+                    }
+                    // Equiangular sampling's share of the light scattered along the segment;
+                    // the collision below takes distance sampling's.
+                    // On the camera's segment only: that is where a halo is seen directly, and
+                    // the extra light sample costs more than it saves deeper in the path
+                    // (bench/RESULTS.md, "Equiangular sampling").
+                    aimed = depth == 0 && depth + 1 <= settings.max_depth;
+                    if (aimed) {
+                        const Medium& m = media.medium(eq.medium);
+                        equiangular_light(eq, ray.time, m.g, m.albedo, cs, tracking, depth + 1,
+                                          beta, sampler, stats, out);
+                    }
+                }
                 for (;;) {
                     ev = media.delta_track(ray, tmin, tmax, ignored_media, rng, ts,
                                            chromatic ? &spectral : nullptr,
@@ -420,7 +579,8 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 direct_light(
                     p, Vec3(0.0f), ray.time, cs, tracking, depth, beta, sampler, stats,
                     [&](const Vec3& wi) { return Rgb(henyey_greenstein(dot(wo, wi), g)); },
-                    [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out);
+                    [&](const Vec3& wi) { return henyey_greenstein(dot(wo, wi), g); }, out,
+                    aimed && eq.medium == ev.medium ? &eq : nullptr, ev.t);
                 if (skip_after_light()) {
                     --depth;
                     continue;
@@ -435,7 +595,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 cone_width += cone_spread * ev.t;
                 cone_spread += 0.25f;
             } else if (!found) {
-                if (scene_.environment >= 0) {
+                if (scene_.environment >= 0 && !emission_taken) {
                     const Light& env = scene_.lights[scene_.environment];
                     const Rgb le = environment_radiance(env, ray.d);
                     const float w =
@@ -487,7 +647,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                 const Material& mat = textures.empty() ? scene_.materials[obj.material] : textured;
                 const Vec3 wo_world = -ray.d;
                 const Vec3 n = hit.ng;
-                if (obj.area_light >= 0) {
+                if (obj.area_light >= 0 && !emission_taken) {
                     const Light& light = scene_.lights[obj.area_light];
                     const Rgb le = area_light_emission(light, n, wo_world);
                     if (!is_black(le)) {

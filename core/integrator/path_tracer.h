@@ -47,12 +47,37 @@ private:
         Rgb partial_alpha[kMaxPartials]; // per channel: chromatic media attenuate by colour
     };
 
+    // A camera-path segment inside exactly one homogeneous grey medium that no caster owns:
+    // where equiangular sampling of the light (docs/estimator.md §3.0) joins distance sampling.
+    // [a, b]: the stretch of the ray inside the medium, from where tracking starts.
+    struct EquiangularSegment {
+        int medium = -1; // -1: none
+        Vec3 o, d;       // the ray
+        float a = 0, b = 0, sigma_t = 0;
+    };
+    // The segment of `ray` over (tmin, tmax) that equiangular sampling applies to, if any.
+    EquiangularSegment equiangular_segment(const Ray& ray, float tmin, float tmax,
+                                           uint64_t ignored_media, bool tracking) const;
+    // True for the lights that equiangular sampling aims at: those with a point to aim at whose
+    // sampling does not depend on where it is seen from (point, spot, area by area).
+    bool aims_at(const Light& light) const;
+    // The density, per unit of t, with which equiangular sampling of `seg` toward the light
+    // point y picks t; 0 if y is on the ray's line.
+    static float equiangular_pdf(const EquiangularSegment& seg, const Vec3& y, float t);
+    // One equiangular sample of the light scattered along `seg` (next-event only: the path goes
+    // on by distance sampling), weighted by MIS against distance sampling's next-event estimate.
+    void equiangular_light(const EquiangularSegment& seg, float time, float g, const Rgb& albedo,
+                           const CasterState& cs, bool tracking, int depth, const Rgb& beta,
+                           Sampler& sampler, RenderStats& stats, ContributionList& out) const;
+
     template <class F, class P>
     // `tracking`: false before the first catcher vertex (casters are then ordinary objects).
-    // `time`: the path's shutter position, which every ray of the path shares.
+    // `time`: the path's shutter position, which every ray of the path shares. `eq`: the
+    // equiangular segment the collision at p (distance `t` along it) lies on, or null.
     void direct_light(const Vec3& p, const Vec3& offset_n, float time, const CasterState& cs,
                       bool tracking, int depth, const Rgb& beta, Sampler& sampler,
-                      RenderStats& stats, const F& f, const P& pdf, ContributionList& out) const;
+                      RenderStats& stats, const F& f, const P& pdf, ContributionList& out,
+                      const EquiangularSegment* eq = nullptr, float t = 0) const;
     // Traces the shadow segment from p along d for dist (infinity: to a distant light).
     void shadow_ray(const Vec3& p, const Vec3& d, float dist, float time, const CasterState& cs,
                     Pcg32& rng, RenderStats& stats, ShadowResult* r) const;

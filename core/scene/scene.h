@@ -41,7 +41,10 @@ struct RenderSettings {
     LightSelection light_selection = LightSelection::Auto;
     int sobol_dimensions = int(kDefaultSobolDimensions); // render.sobol_dimensions
     bool solid_angle_area_lights = false; // render.area_light_sampling "solid_angle" (or "area")
-    double texture_cache_mb = 1024;       // the texture cache's memory bound (TextureCache)
+    // render.medium_light_sampling "equiangular" (true) or "distance": equiangular sampling of
+    // point, spot and area lights along homogeneous media, by MIS with distance sampling.
+    bool equiangular = true;
+    double texture_cache_mb = 1024; // the texture cache's memory bound (TextureCache)
 };
 
 // How a path goes on at its first event with a FRESH caster (docs/estimator.md §2.2).

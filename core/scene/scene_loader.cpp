@@ -172,7 +172,8 @@ Transform Loader::read_transform(const JsonNode& n) {
 void Loader::read_render(const JsonNode& n) {
     n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop", "frames",
              "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps",
-             "light_selection", "area_light_sampling", "sobol_dimensions"});
+             "light_selection", "area_light_sampling", "sobol_dimensions",
+             "medium_light_sampling"});
     RenderSettings& s = scene_->settings;
     Camera& c = scene_->camera;
     if (auto r = n.get("resolution")) {
@@ -224,6 +225,12 @@ void Loader::read_render(const JsonNode& n) {
         if (v != "solid_angle" && v != "area")
             as->fail("unknown strategy '" + v + "'; allowed: solid_angle, area");
         s.solid_angle_area_lights = v == "solid_angle";
+    }
+    if (auto ms = n.get("medium_light_sampling")) {
+        const std::string v = ms->string();
+        if (v != "equiangular" && v != "distance")
+            ms->fail("unknown strategy '" + v + "'; allowed: equiangular, distance");
+        s.equiangular = v == "equiangular";
     }
     c.crop_x0 = 0, c.crop_y0 = 0, c.crop_x1 = c.width, c.crop_y1 = c.height;
     if (auto cr = n.get("crop")) {

@@ -197,6 +197,9 @@ double main_image_variance(const std::string& events) {
     auto doc = nlohmann::json::parse(stage(kFog + kSolid));
     doc["render"]["spp"] = 8;
     doc["render"]["resolution"] = {32, 32};
+    // Equiangular sampling serves media that are no casters only: off, so that the standard
+    // render's fog is sampled as the casters' is.
+    doc["render"]["medium_light_sampling"] = "distance";
     SceneEdits e;
     e.override_casters = true;
     if (events != "none") {
