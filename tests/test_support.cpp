@@ -73,6 +73,22 @@ Image render_image(const Scene& scene, int threads, int tile) {
     return render_frame(scene, fo).resolve(frame_channel_names(scene));
 }
 
+double per_pixel_variance(const std::vector<Image>& images) {
+    const size_t k = images.size();
+    const int w = images[0].width, h = images[0].height;
+    double var = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) {
+                double m = 0, q = 0;
+                for (const Image& im : images) m += im.at(x, y, c);
+                m /= double(k);
+                for (const Image& im : images) q += (im.at(x, y, c) - m) * (im.at(x, y, c) - m);
+                var += q / double(k - 1);
+            }
+    return var / (3.0 * w * h);
+}
+
 MeanError mean_error(const std::vector<double>& v) {
     MeanError r;
     r.n = v.size();

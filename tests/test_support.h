@@ -27,6 +27,9 @@ struct MeanError {
     size_t n = 0;
 };
 MeanError mean_error(const std::vector<double>& v);
+// The per-pixel variance of the first three channels across renders of one scene with
+// different seeds (at least two, all the same size), averaged over pixels and channels.
+double per_pixel_variance(const std::vector<Image>& images);
 
 // Runs a shell command, returning its exit status; stdout+stderr go to `output`.
 int run_command(const std::string& cmd, std::string* output);

@@ -144,14 +144,8 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
     // (docs/estimator.md §3): for this shadow ray the caster is INTERACTED, so its own surfaces
     // block it (a two-sided or non-convex emitter shadows itself) and no layer containing it
     // receives the light. A skipped caster's light is gone for the path (alpha_c = 0).
-    uint32_t emitter = 0;
-    if (light.object >= 0) {
-        const int c = scene_.objects[light.object].caster;
-        if (c >= 0) {
-            if (cs.skipped >> c & 1) return;
-            emitter = 1u << c;
-        }
-    }
+    uint32_t emitter;
+    if (!emitter_caster(light, cs, &emitter)) return;
     scs.interacted |= emitter;
     LightSample ls;
     if (!sample_light(light, p, u, &ls, time) || ls.pdf <= 0) return;
@@ -186,6 +180,17 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
     }
     distribute(beta * fv * ls.li * sr.common * (w / light_pdf), cs.skipped | sr.zero,
                cs.interacted | cs.met | emitter, scene_.split_of(int(li), depth), sr, out);
+}
+
+bool PathTracer::emitter_caster(const Light& light, const CasterState& cs,
+                                uint32_t* emitter) const {
+    *emitter = 0;
+    if (light.object < 0) return true;
+    const int c = scene_.objects[light.object].caster;
+    if (c < 0) return true;
+    if (cs.skipped >> c & 1) return false;
+    *emitter = 1u << c;
+    return true;
 }
 
 bool PathTracer::aims_at(const Light& light) const {
@@ -246,14 +251,8 @@ void PathTracer::equiangular_light(const EquiangularSegment& seg, float time, fl
     if (!aims_at(light)) return;
     const DirectLighting strategy = scene_.settings.direct_lighting;
     if (strategy == DirectLighting::BsdfOnly && !light.is_delta()) return;
-    uint32_t emitter = 0;
-    if (light.object >= 0) {
-        const int c = scene_.objects[light.object].caster;
-        if (c >= 0) {
-            if (cs.skipped >> c & 1) return;
-            emitter = 1u << c;
-        }
-    }
+    uint32_t emitter;
+    if (!emitter_caster(light, cs, &emitter)) return;
     // The light point, from the ray's origin: where it is seen from does not move it (aims_at).
     LightSample l0;
     l0.dist = 0;

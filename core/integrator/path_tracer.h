@@ -58,6 +58,9 @@ private:
     // The segment of `ray` over (tmin, tmax) that equiangular sampling applies to, if any.
     EquiangularSegment equiangular_segment(const Ray& ray, float tmin, float tmax,
                                            uint64_t ignored_media, bool tracking) const;
+    // The caster bit of a light's emitter (0 if no caster emits it); false if that caster is
+    // SKIPPED: its light is gone for the path (docs/estimator.md §3.1).
+    bool emitter_caster(const Light& light, const CasterState& cs, uint32_t* emitter) const;
     // True for the lights that equiangular sampling aims at: those with a point to aim at whose
     // sampling does not depend on where it is seen from (point, spot, area by area).
     bool aims_at(const Light& light) const;

@@ -69,9 +69,10 @@ MUTATIONS = [
      "        if (std::popcount(mask) > 1) w *= 1.05f;\n"
      "        if (!is_black(w)) out.push_back({mask, value * w, interacted, split});"),
     ("skipped-caster-light-kept", "light sampled on a skipped caster still counts", PT,
-     "            if (cs.skipped >> c & 1) return;\n", ""),
+     "    if (cs.skipped >> c & 1) return false;\n", ""),
     ("emitter-self-crossing", "a caster's own light is not blocked by the caster's other parts", PT,
-     "    scs.interacted |= emitter;\n", ""),
+     "    if (!emitter_caster(light, cs, &emitter)) return;\n    scs.interacted |= emitter;\n",
+     "    if (!emitter_caster(light, cs, &emitter)) return;\n"),
     ("shading-normal-rule-nee-only", "BSDF sampling ignores the geometric side (light sampling keeps it)", PT,
      "            if (!sides_agree(wi, bs.wi)) break;\n", ""),
     ("skip-counts-as-bounce", "a skipped surface event counts towards max_depth", PT,

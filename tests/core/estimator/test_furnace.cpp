@@ -3,6 +3,8 @@
 // or next-event estimation shows up as a deviation from 1.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "tests/test_support.h"
 
 namespace umbra::test {
@@ -33,6 +35,30 @@ TEST(Furnace, DiffuseSphereAlbedoOne) {
     auto scene = scene_from_json(furnace_scene(
         R"({"name": "ball", "shape": {"type": "sphere", "radius": 1}, "material": {"type": "diffuse", "albedo": 1}})"));
     expect_unit_image(render_image(*scene));
+}
+
+// With a sphere and a fog as shadow casters, the main image is still the standard render's, so
+// it must still be 1 everywhere, whichever way a path goes on at its caster events
+// (docs/estimator.md §2.2): a wrong weight on a branch that feeds the main image shows here.
+TEST(Furnace, MainImageWithCastersUnderEveryCasterEventStrategy) {
+    for (const char* events : {"auto", "light_first", "split", "choose"}) {
+        std::string json = furnace_scene(
+            R"({"name": "ball", "shape": {"type": "sphere", "radius": 0.6}, "material": {"type": "diffuse", "albedo": 1},
+                "transform": {"translate": [-0.5, 0, 0]}},
+               {"name": "fog", "medium": {"type": "homogeneous", "density": 3, "albedo": 1, "g": 0.3},
+                "transform": [{"scale": 0.6}, {"translate": [0.5, 0.2, 0.3]}]})");
+        auto doc = nlohmann::json::parse(json);
+        doc["render"]["spp"] = 64;
+        doc["shadow_layers"] = {{"casters", {"ball", "fog"}}, {"caster_events", events}};
+        const Image img = render_image(*scene_from_json(doc.dump()));
+        std::vector<double> v;
+        for (int i = 0; i < img.width * img.height; ++i)
+            for (int c = 0; c < 3; ++c)
+                v.push_back(img.data[size_t(img.channels()) * size_t(i) + size_t(c)]);
+        const MeanError m = mean_error(v);
+        EXPECT_NEAR(m.mean, 1.0, 4 * m.stderr_ + 1e-4) << events << ", stderr " << m.stderr_;
+        EXPECT_LT(m.stderr_, 0.003) << events;
+    }
 }
 
 TEST(Furnace, HomogeneousMediumAlbedoOne) {

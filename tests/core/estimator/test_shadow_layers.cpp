@@ -208,18 +208,7 @@ double main_image_variance(const std::string& events) {
     }
     std::vector<Image> images;
     for (int k = 0; k < kSeeds; ++k) images.push_back(render_with(doc.dump(), e, 500 + k));
-    double var = 0;
-    const int w = images[0].width, h = images[0].height;
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            for (int c = 0; c < 3; ++c) {
-                double m = 0, q = 0;
-                for (const Image& im : images) m += im.at(x, y, c);
-                m /= kSeeds;
-                for (const Image& im : images) q += (im.at(x, y, c) - m) * (im.at(x, y, c) - m);
-                var += q / (kSeeds - 1);
-            }
-    return var / (3.0 * w * h);
+    return per_pixel_variance(images);
 }
 
 TEST(ShadowLayers, CasterEventsKeepTheMainImageNearlyAsCleanAsTheStandardRender) {

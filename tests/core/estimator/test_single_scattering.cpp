@@ -81,16 +81,7 @@ PointLightInMedium render_point_light_in_medium(const std::string& sampling) {
         const MeanError m = mean_error(means[size_t(c)]);
         r.mean[c] = m.mean, r.stderr_[c] = m.stderr_;
     }
-    const int w = images[0].width, h = images[0].height;
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            for (int c = 0; c < 3; ++c) {
-                double m = 0, q = 0;
-                for (const Image& im : images) m += im.at(x, y, c);
-                m /= kSeedsHere;
-                for (const Image& im : images) q += (im.at(x, y, c) - m) * (im.at(x, y, c) - m);
-                r.variance += q / (kSeedsHere - 1) / (3.0 * w * h);
-            }
+    r.variance = per_pixel_variance(images);
     return r;
 }
 
