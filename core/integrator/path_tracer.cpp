@@ -127,11 +127,31 @@ void PathTracer::direct_light(const Vec3& p, const Vec3& offset_n, float time,
                               const CasterState& cs, bool tracking, int depth, const Rgb& beta,
                               Sampler& sampler, RenderStats& stats, const F& f, const P& pdf,
                               ContributionList& out, const EquiangularSegment* eq, float t) const {
+    // One light by the light sampler's choice, or, with few lights, each in turn with
+    // probability 1 (LightSelection::All).
+    const LightSampler& lights = scene_.light_sampler;
+    if (lights.every_light()) {
+        for (size_t li = 0; li < scene_.lights.size(); ++li)
+            direct_light_from(int(li), 1.0f, sampler.get2d(), p, offset_n, time, cs, tracking,
+                              depth, beta, sampler, stats, f, pdf, out, eq, t);
+        return;
+    }
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
     float select_pmf;
-    const int picked = scene_.light_sampler.sample(p, u_light, &select_pmf);
+    const int picked = lights.sample(p, u_light, &select_pmf);
     if (picked < 0 || !(select_pmf > 0)) return;
+    direct_light_from(picked, select_pmf, u, p, offset_n, time, cs, tracking, depth, beta, sampler,
+                      stats, f, pdf, out, eq, t);
+}
+
+template <class F, class P>
+void PathTracer::direct_light_from(int picked, float select_pmf, const Vec2& u, const Vec3& p,
+                                   const Vec3& offset_n, float time, const CasterState& cs,
+                                   bool tracking, int depth, const Rgb& beta, Sampler& sampler,
+                                   RenderStats& stats, const F& f, const P& pdf,
+                                   ContributionList& out, const EquiangularSegment* eq,
+                                   float t) const {
     const size_t li = size_t(picked);
     const Light& light = scene_.lights[li];
     const DirectLighting strategy = scene_.settings.direct_lighting;
@@ -240,12 +260,30 @@ void PathTracer::equiangular_light(const EquiangularSegment& seg, float time, fl
                                    const Rgb& albedo, const CasterState& cs, bool tracking,
                                    int depth, const Rgb& beta, Sampler& sampler, RenderStats& stats,
                                    ContributionList& out) const {
+    const LightSampler& lights = scene_.light_sampler;
+    if (lights.every_light()) {
+        for (size_t li = 0; li < scene_.lights.size(); ++li) {
+            const Vec2 u = sampler.get2d();
+            equiangular_light_from(int(li), 1.0f, u, sampler.get1d(), seg, time, g, albedo, cs,
+                                   tracking, depth, beta, sampler, stats, out);
+        }
+        return;
+    }
     const float u_light = sampler.get1d();
     const Vec2 u = sampler.get2d();
     const float u_t = sampler.get1d();
     float pmf0;
-    const int picked = scene_.light_sampler.sample(seg.o, u_light, &pmf0);
+    const int picked = lights.sample(seg.o, u_light, &pmf0);
     if (picked < 0 || !(pmf0 > 0)) return;
+    equiangular_light_from(picked, pmf0, u, u_t, seg, time, g, albedo, cs, tracking, depth, beta,
+                           sampler, stats, out);
+}
+
+void PathTracer::equiangular_light_from(int picked, float pmf0, const Vec2& u, float u_t,
+                                        const EquiangularSegment& seg, float time, float g,
+                                        const Rgb& albedo, const CasterState& cs, bool tracking,
+                                        int depth, const Rgb& beta, Sampler& sampler,
+                                        RenderStats& stats, ContributionList& out) const {
     const Light& light = scene_.lights[size_t(picked)];
     // Distance sampling alone covers the other lights; BSDF-only lighting samples no light.
     if (!aims_at(light)) return;
@@ -732,7 +770,13 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
             if (depth >= settings.rr_depth) {
                 // On the physical throughput: the skip/interact weights (2x each at p = 1/2) must
                 // not keep paths alive longer than in a standard render.
-                const float q = std::max(0.05f, 1 - max_component(beta) / choice_weight);
+                // Only paths whose throughput fell below rr_threshold are at risk, and survivors
+                // carry the threshold (a weight window's lower bound): in dense smoke of albedo
+                // 0.9, killing a tenth of the paths at every event once past rr_depth made the
+                // multiple scattering twice as noisy (bench/RESULTS.md). A floor of 2 % still
+                // bounds bright paths' length.
+                const float q = std::max(0.02f, 1 - max_component(beta) /
+                                                        (choice_weight * settings.rr_threshold));
                 if (rng.uniform() < q) break;
                 beta /= 1 - q;
             }

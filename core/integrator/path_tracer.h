@@ -72,6 +72,12 @@ private:
     void equiangular_light(const EquiangularSegment& seg, float time, float g, const Rgb& albedo,
                            const CasterState& cs, bool tracking, int depth, const Rgb& beta,
                            Sampler& sampler, RenderStats& stats, ContributionList& out) const;
+    // The same toward light `picked`, chosen with probability pmf0, with its samples u and u_t.
+    void equiangular_light_from(int picked, float pmf0, const Vec2& u, float u_t,
+                                const EquiangularSegment& seg, float time, float g,
+                                const Rgb& albedo, const CasterState& cs, bool tracking, int depth,
+                                const Rgb& beta, Sampler& sampler, RenderStats& stats,
+                                ContributionList& out) const;
 
     template <class F, class P>
     // `tracking`: false before the first catcher vertex (casters are then ordinary objects).
@@ -81,6 +87,14 @@ private:
                       bool tracking, int depth, const Rgb& beta, Sampler& sampler,
                       RenderStats& stats, const F& f, const P& pdf, ContributionList& out,
                       const EquiangularSegment* eq = nullptr, float t = 0) const;
+    // Next-event estimation toward light `picked`, chosen with probability select_pmf, with the
+    // light's sample u.
+    template <class F, class P>
+    void direct_light_from(int picked, float select_pmf, const Vec2& u, const Vec3& p,
+                           const Vec3& offset_n, float time, const CasterState& cs, bool tracking,
+                           int depth, const Rgb& beta, Sampler& sampler, RenderStats& stats,
+                           const F& f, const P& pdf, ContributionList& out,
+                           const EquiangularSegment* eq, float t) const;
     // Traces the shadow segment from p along d for dist (infinity: to a distant light).
     void shadow_ray(const Vec3& p, const Vec3& d, float dist, float time, const CasterState& cs,
                     Pcg32& rng, RenderStats& stats, ShadowResult* r) const;

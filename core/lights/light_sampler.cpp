@@ -53,12 +53,14 @@ LightSampler::LightSampler(const std::vector<Light>& lights, const Bounds3& scen
         size_t finite = 0;
         for (const Light& l : lights)
             finite += l.type != LightType::Directional && !l.is_environment();
-        mode_ = finite >= kTreeFromLights ? LightSelection::Tree : LightSelection::Power;
+        mode_ = lights.size() <= kEveryLightUpTo ? LightSelection::All
+                : finite >= kTreeFromLights      ? LightSelection::Tree
+                                                 : LightSelection::Power;
     }
     mode = mode_;
     path_.assign(lights.size(), 0);
     depth_.assign(lights.size(), -2);
-    if (mode == LightSelection::Uniform) return;
+    if (mode == LightSelection::Uniform || mode == LightSelection::All) return;
     std::vector<float> power(lights.size());
     float strongest = 0;
     for (size_t i = 0; i < lights.size(); ++i) {
@@ -157,7 +159,7 @@ float LightSampler::left_probability(const Node& left, const Node& right, const 
 
 int LightSampler::sample(const Vec3& p, float u, float* pmf) const {
     *pmf = 0;
-    if (count_ == 0) return -1;
+    if (count_ == 0 || mode_ == LightSelection::All) return -1;
     if (mode_ == LightSelection::Uniform) {
         *pmf = 1.0f / float(count_);
         return int(std::min(size_t(u * float(count_)), count_ - 1));
@@ -196,6 +198,7 @@ int LightSampler::sample(const Vec3& p, float u, float* pmf) const {
 
 float LightSampler::pmf(const Vec3& p, int light) const {
     if (light < 0 || size_t(light) >= count_) return 0;
+    if (mode_ == LightSelection::All) return 1;
     if (mode_ == LightSelection::Uniform) return 1.0f / float(count_);
     if (mode_ == LightSelection::Power) return by_power_.pmf(size_t(light));
     const int depth = depth_[size_t(light)];

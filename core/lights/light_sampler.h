@@ -15,11 +15,19 @@
 namespace umbra {
 
 enum class LightSelection {
-    Auto,    // Tree from kTreeFromLights finite lights on, else Power (default)
+    Auto,    // All up to kEveryLightUpTo lights, Tree from kTreeFromLights finite lights on,
+             // else Power (default)
     Tree,    // by importance at the point
     Power,   // by power alone, the same everywhere
     Uniform, // each light alike (the strategy before the tree, kept for comparisons)
+    All,     // no choice: every light at every vertex, each with probability 1
 };
+
+// Sampling every light costs a shadow ray per light and removes the choice's noise, which for a
+// sun and sky over dense smoke is a third of the variance (bench/RESULTS.md, "Dense plume under
+// sun and sky"). With a few lights that is the better trade: the selection's variance grows
+// with the number of lights as fast as the cost of taking them all.
+constexpr size_t kEveryLightUpTo = 4;
 
 // With few lights, the tree's distance term costs more than it brings: close to an emissive
 // caster, say, it gives the caster's own light the samples the key light's shadow (the caster's
@@ -32,9 +40,11 @@ public:
     // `scene_bounds` sizes the distant lights' power in Power mode.
     LightSampler(const std::vector<Light>& lights, const Bounds3& scene_bounds,
                  LightSelection mode);
+    // True in All mode: callers sample each light in turn (sample() then returns -1).
+    bool every_light() const { return mode_ == LightSelection::All; }
     // The chosen light's index and its probability; -1 when no light can be chosen.
     int sample(const Vec3& p, float u, float* pmf) const;
-    // The probability with which sample() picks `light` at p.
+    // The probability with which sample() picks `light` at p (1 for every light in All mode).
     float pmf(const Vec3& p, int light) const;
 
 private:

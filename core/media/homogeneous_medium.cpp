@@ -25,7 +25,8 @@ void HomogeneousBoxMedium::march(const Ray& ray, float tmin, float tmax,
     unit.lo = Vec3(-1.0f);
     unit.hi = Vec3(1.0f);
     float t0 = tmin, t1 = tmax;
-    if (unit.intersect(local, t0, t1) && t1 > t0 && sigma_t_ > 0) visitor.visit({t0, t1, sigma_t_});
+    if (unit.intersect(local, t0, t1) && t1 > t0 && sigma_t_ > 0)
+        visitor.visit({t0, t1, sigma_t_, sigma_t_});
 }
 
 namespace {
@@ -92,7 +93,7 @@ void HomogeneousMeshMedium::march(const Ray& ray, float tmin, float tmax,
         const float end = i < n ? crossings[i] : end_all;
         if (inside) {
             const float a = std::max(start, tmin), b = std::min(end, end_all);
-            if (b > a && !visitor.visit({a, b, sigma_t_})) return;
+            if (b > a && !visitor.visit({a, b, sigma_t_, sigma_t_})) return;
         }
         if (end >= end_all) break;
         inside = !inside;

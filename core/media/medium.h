@@ -8,9 +8,12 @@
 
 namespace umbra {
 
-// A stretch [t0, t1] of a ray inside a medium on which sigma_t <= sigma_major.
+// A stretch [t0, t1] of a ray inside a medium on which sigma_minor <= sigma_t <= sigma_major.
+// The minorant is the control extinction of residual ratio tracking and decomposition tracking
+// (tracking.cpp): known without a lookup, exact for homogeneous media, 0 where nothing is known.
 struct MajorantSegment {
     float t0, t1, sigma_major;
+    float sigma_minor = 0;
 };
 
 // Receives majorant segments in increasing t; returns false to stop the march early (a free
@@ -36,7 +39,8 @@ class Medium {
 public:
     virtual ~Medium() = default;
     // Visits, in increasing t and without overlaps, the segments of (tmin, tmax) where the ray is
-    // inside the medium, each with a majorant. Segments with a zero majorant are left out.
+    // inside the medium, each with a majorant and a minorant. Segments with a zero majorant are
+    // left out.
     virtual void march(const Ray& ray, float tmin, float tmax, MajorantVisitor& visitor) const = 0;
     // All segments at once (see march).
     void majorants(const Ray& ray, float tmin, float tmax,

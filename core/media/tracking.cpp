@@ -98,6 +98,7 @@ public:
                 if (!s) continue;
                 if (s->t0 <= t_) {
                     covering_[cover_] = id_[c];
+                    minor_[cover_] = s->sigma_minor;
                     major_[cover_++] = s->sigma_major;
                     end = std::min(end, s->t1);
                 } else {
@@ -116,6 +117,7 @@ public:
     int cover_count() const { return cover_; }
     int covering(int i) const { return covering_[i]; }
     float majorant(int i) const { return major_[i]; }
+    float minorant(int i) const { return minor_[i]; }
 
 private:
     SegmentCursor cursors_[64];
@@ -123,7 +125,7 @@ private:
     int k_ = 0;
     float t_ = 0;
     int covering_[64];
-    float major_[64];
+    float major_[64], minor_[64];
     int cover_ = 0;
 };
 
@@ -131,8 +133,8 @@ thread_local Ray tl_local[64];
 
 } // namespace
 
-MediumSet::MediumSet(std::vector<const Medium*> media, std::vector<Motion> motion)
-    : media_(std::move(media)), motion_(std::move(motion)) {
+MediumSet::MediumSet(std::vector<const Medium*> media, std::vector<Motion> motion, bool control)
+    : media_(std::move(media)), motion_(std::move(motion)), control_(control) {
     if (media_.size() > 64) throw std::invalid_argument("at most 64 media are supported");
     motion_.resize(media_.size());
     for (size_t i = 0; i < media_.size(); ++i) {
@@ -215,9 +217,13 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
         const Ray local = local_ray(m, ray);
         FreeFlight flight(rng);
         MajorantLambda track([&](const MajorantSegment& s) {
+            const float minor = control_ ? s.sigma_minor : 0.0f;
             return flight.walk(s.t0, s.t1, s.sigma_major, rng, [&](float t) {
-                ++stats.density_lookups;
-                if (rng.uniform() * s.sigma_major < med.sigma_t(local.at(t), ray.time)) {
+                // Decomposition tracking: below the minorant the collision is real whatever
+                // the density, so it needs no lookup (the same decision as delta tracking's).
+                const float u = rng.uniform() * s.sigma_major;
+                if (u < minor ||
+                    (++stats.density_lookups, u < med.sigma_t(local.at(t), ray.time))) {
                     ev.collided = true;
                     ev.t = t;
                     ev.medium = m;
@@ -243,8 +249,11 @@ MediumEvent MediumSet::delta_track(const Ray& ray, float tmin, float tmax, uint6
             float u = rng.uniform() * major;
             for (int c = 0; c < merged.cover_count(); ++c) {
                 const int m = merged.covering(c);
-                ++stats.density_lookups;
-                const float st = media_[size_t(m)]->sigma_t(local[m].at(t), ray.time);
+                const float st =
+                    control_ && u < merged.minorant(c)
+                        ? merged.minorant(c) // a real collision with m: no lookup (see above)
+                        : (++stats.density_lookups,
+                           media_[size_t(m)]->sigma_t(local[m].at(t), ray.time));
                 if (u < st) {
                     ev.collided = true;
                     ev.t = t;
@@ -305,10 +314,13 @@ MediumEvent MediumSet::track_general(const Ray& ray, float tmin, float tmax, uin
             Rgb null = major;
             for (int c = 0; c < merged.cover_count(); ++c) {
                 const int mi = merged.covering(c);
-                ++stats.density_lookups;
                 const Medium& med = *media_[size_t(mi)];
-                const Rgb st = med.chroma * med.sigma_t(local[mi].at(t), ray.time);
-                if (u < st[h]) {
+                // Below the hero's minorant the collision is real: no lookup (delta_track).
+                const bool below = control_ && u < merged.minorant(c) * med.chroma[h];
+                const Rgb st = below ? Rgb(0.0f)
+                                     : (++stats.density_lookups,
+                                        med.chroma * med.sigma_t(local[mi].at(t), ray.time));
+                if (below || u < st[h]) {
                     ev.collided = true;
                     ev.t = t;
                     ev.medium = mi;
@@ -346,26 +358,47 @@ Rgb MediumSet::transmittance(int m, const Ray& world_ray, float tmax, Pcg32& rng
         return {float(std::exp(-tau * c.x)), float(std::exp(-tau * c.y)),
                 float(std::exp(-tau * c.z))};
     }
-    // Ratio tracking against the largest channel's majorant: each channel's factor
-    // 1 - sigma_t,c / majorant stays in [0, 1].
+    // Residual ratio tracking (Novak et al. 2014): the segment's minorant is a control
+    // extinction whose transmittance exp(-tau_c) is exact; ratio tracking estimates only the
+    // residual sigma_t - minorant, against the majorant's excess over the minorant. Where the
+    // density is smooth within a majorant cell the residual is small: fewer lookups, and factors
+    // near 1. Each channel's factor 1 - chroma_c (sigma_t - minorant) / excess stays in [0, 1]
+    // (the largest channel's chroma is 1). Without a control (or a minorant of 0) this is plain
+    // ratio tracking.
     Rgb tr(1.0f);
+    double tau_c = 0; // the control's optical depth so far (the largest channel's)
+    auto control = [&](double tau) {
+        const Rgb& c = med.chroma;
+        return Rgb(float(std::exp(-tau * c.x)), float(std::exp(-tau * c.y)),
+                   float(std::exp(-tau * c.z)));
+    };
+    // Russian roulette on faint estimates keeps the cost bounded; unbiased.
+    auto faint = [&](double tau) {
+        if (max_component(tau > 0 ? tr * control(tau) : tr) >= 0.1f) return false;
+        if (rng.uniform() < 0.5f) {
+            tr = Rgb(0.0f);
+            return true;
+        }
+        tr *= 2;
+        return false;
+    };
     FreeFlight flight(rng);
     MajorantLambda ratio([&](const MajorantSegment& s) {
-        return flight.walk(s.t0, s.t1, s.sigma_major, rng, [&](float t) {
-            ++stats.density_lookups;
-            tr *= Rgb(1.0f) - med.chroma * (med.sigma_t(ray.at(t), ray.time) / s.sigma_major);
-            // Russian roulette on faint estimates keeps the cost bounded; unbiased.
-            if (max_component(tr) < 0.1f) {
-                if (rng.uniform() < 0.5f) {
-                    tr = Rgb(0.0f);
-                    return false;
-                }
-                tr *= 2;
-            }
-            return true;
-        });
+        const float minor = control_ ? std::min(s.sigma_minor, s.sigma_major) : 0.0f;
+        const float excess = s.sigma_major - minor;
+        if (excess > 0 && !flight.walk(s.t0, s.t1, excess, rng, [&](float t) {
+                ++stats.density_lookups;
+                const float residual = std::max(med.sigma_t(ray.at(t), ray.time) - minor, 0.0f);
+                tr *= Rgb(1.0f) - med.chroma * (residual / excess);
+                return !faint(tau_c + double(minor) * (t - s.t0));
+            }))
+            return false;
+        if (minor <= 0) return true;
+        tau_c += double(minor) * (s.t1 - s.t0);
+        return !faint(tau_c);
     });
     med.march(ray, 0.0f, tmax, ratio);
+    if (tau_c > 0) tr *= control(tau_c);
     return max(tr, Rgb(0.0f));
 }
 

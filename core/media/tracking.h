@@ -50,7 +50,11 @@ public:
     // times: instances). `motion` (empty, or one per medium) places and moves media within the
     // shutter: the set looks them up where they are at the ray's time, by taking the ray into
     // the medium as built.
-    explicit MediumSet(std::vector<const Medium*> media, std::vector<Motion> motion = {});
+    // `control` (render.control_extinction): use the media's minorants as control extinctions,
+    // in free flights (decomposition tracking: no lookup below the minorant, the same samples)
+    // and in transmittance (residual ratio tracking). Off: delta and ratio tracking alone.
+    explicit MediumSet(std::vector<const Medium*> media, std::vector<Motion> motion = {},
+                       bool control = true);
     size_t size() const { return media_.size(); }
     const Medium& medium(int i) const { return *media_[i]; }
 
@@ -65,7 +69,8 @@ public:
                             EmissionGather* emission = nullptr) const;
 
     // Transmittance of medium m alone along (0, tmax), per channel: exact for homogeneous media,
-    // ratio tracking against the medium's own majorants otherwise. Unbiased either way.
+    // residual ratio tracking against the medium's own minorants and majorants otherwise.
+    // Unbiased either way.
     Rgb transmittance(int m, const Ray& ray, float tmax, Pcg32& rng, TrackingStats& stats) const;
 
     bool chromatic() const { return chromatic_; }
@@ -91,6 +96,7 @@ private:
     std::vector<Mat4> fixed_inverse_;
     std::vector<Bounds3> bounds_; // world bounds over the whole shutter
     bool chromatic_ = false, emissive_ = false;
+    bool control_ = true;
 };
 
 } // namespace umbra

@@ -86,10 +86,23 @@ struct VdbMedium::Impl {
         return brick_cells[size_t(it->second) * kBrickCells +
                            (size_t(z & m) * kBrick + size_t(y & m)) * kBrick + size_t(x & m)];
     }
-    float cell(int x, int y, int z) const {
-        return cell_max[(size_t(z) * dims[1] + y) * dims[0] + x];
-    }
     bool has_majorants() const { return sparse ? !brick_cells.empty() : !cell_max.empty(); }
+    // Minorants beside the majorants, in the same layout (cell_min as cell_max, brick_min as
+    // brick_cells): the least density trilinear interpolation can return in the cell. Empty
+    // when unknown (velocity blur reads density elsewhere): the minorant is then 0.
+    std::vector<float> cell_min, brick_min;
+    bool has_minorants() const { return sparse ? !brick_min.empty() : !cell_min.empty(); }
+    // Cell (x, y, z)'s minorant for writing; null outside the grid or where no brick is.
+    float* min_slot(int x, int y, int z) {
+        if (x < 0 || y < 0 || z < 0 || x >= dims[0] || y >= dims[1] || z >= dims[2]) return nullptr;
+        if (!sparse) return &cell_min[(size_t(z) * dims[1] + y) * dims[0] + x];
+        const auto it =
+            brick_index.find(brick_key(x >> kBrickLog2, y >> kBrickLog2, z >> kBrickLog2));
+        if (it == brick_index.end()) return nullptr;
+        const int m = kBrick - 1;
+        return &brick_min[size_t(it->second) * kBrickCells +
+                          (size_t(z & m) * kBrick + size_t(y & m)) * kBrick + size_t(x & m)];
+    }
 
     // Extra grids (VdbExtraGrids), each with its own transform.
     struct Scalar {
@@ -128,6 +141,7 @@ struct VdbMedium::Impl {
     float emission_floor = 0;
 
     void build_majorants();
+    void build_minorants();
 };
 
 namespace {
@@ -373,6 +387,104 @@ void VdbMedium::Impl::build_majorants() {
     }
 }
 
+void VdbMedium::Impl::build_minorants() {
+    // A lookup under velocity blur reads the density somewhere else: no bound from below there.
+    if (blurred() || !has_majorants()) return;
+    if (sparse)
+        brick_min.assign(brick_cells.size(), 0.0f);
+    else
+        cell_min.assign(cell_max.size(), 0.0f);
+    // Each cell's own voxels first. A leaf node (8^3 voxels, aligned) holds exactly 2^3 cells;
+    // every stored value counts, active or not, and a cell no leaf or tile covers reads the
+    // background, 0 (the initial value).
+    using Leaf = openvdb::FloatTree::LeafNodeType;
+    static_assert(Leaf::DIM == 2 * kBlock, "a leaf node holds 2^3 majorant cells");
+    const openvdb::FloatTree& tree = grid->tree();
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+        const openvdb::Coord o = leaf->origin();
+        for (int cz = 0; cz < 2; ++cz)
+            for (int cy = 0; cy < 2; ++cy)
+                for (int cx = 0; cx < 2; ++cx) {
+                    float m = kInfinity;
+                    for (int z = 0; z < kBlock; ++z)
+                        for (int y = 0; y < kBlock; ++y)
+                            for (int x = 0; x < kBlock; ++x)
+                                m = std::min(
+                                    m, leaf->getValue(Leaf::coordToOffset(
+                                           o + openvdb::Coord(cx * kBlock + x, cy * kBlock + y,
+                                                              cz * kBlock + z))));
+                    const openvdb::Coord c =
+                        openvdb::Coord(o.x() >> kBlockLog2, o.y() >> kBlockLog2,
+                                       o.z() >> kBlockLog2) +
+                        openvdb::Coord(cx, cy, cz) - block_lo;
+                    if (m > 0)
+                        if (float* r = min_slot(c.x(), c.y(), c.z())) *r = m;
+                }
+    }
+    // Active tiles of internal nodes (aligned to leaves, so to cells) cover their cells with
+    // one value.
+    for (auto it = tree.cbeginValueOn(); it; ++it) {
+        if (it.isVoxelValue() || !(*it > 0)) continue;
+        openvdb::CoordBBox tb;
+        it.getBoundingBox(tb);
+        const openvdb::Coord lo = tb.min() >> kBlockLog2, hi = tb.max() >> kBlockLog2;
+        for (int z = std::max(lo.z() - block_lo.z(), 0);
+             z <= std::min(hi.z() - block_lo.z(), dims[2] - 1); ++z)
+            for (int y = std::max(lo.y() - block_lo.y(), 0);
+                 y <= std::min(hi.y() - block_lo.y(), dims[1] - 1); ++y)
+                for (int x = std::max(lo.x() - block_lo.x(), 0);
+                     x <= std::min(hi.x() - block_lo.x(), dims[0] - 1); ++x)
+                    if (float* r = min_slot(x, y, z)) *r = *it;
+    }
+    // Interpolation in cell c reads its own voxels and the first layer of cell c + 1 on each
+    // axis (build_majorants): its minorant is the least own minimum over c + {0, 1}^3, taken
+    // axis by axis. Each pass runs in increasing order along its axis, so the neighbour it reads
+    // is not yet overwritten (bricks in increasing key order, which is z, y, x major: a
+    // neighbour brick comes after).
+    std::vector<std::pair<uint64_t, uint32_t>> bricks(brick_index.begin(), brick_index.end());
+    std::sort(bricks.begin(), bricks.end());
+    for (int a = 0; a < 3; ++a) {
+        if (!sparse) {
+            const size_t stride[3] = {1, size_t(dims[0]), size_t(dims[0]) * dims[1]};
+            size_t i = 0;
+            for (int z = 0; z < dims[2]; ++z)
+                for (int y = 0; y < dims[1]; ++y)
+                    for (int x = 0; x < dims[0]; ++x, ++i) {
+                        const int at[3] = {x, y, z};
+                        const float next = at[a] + 1 < dims[a] ? cell_min[i + stride[a]] : 0.0f;
+                        cell_min[i] = std::min(cell_min[i], next);
+                    }
+            continue;
+        }
+        const size_t stride[3] = {1, size_t(kBrick), size_t(kBrick) * kBrick};
+        for (const auto& [key, slot] : bricks) {
+            const int bx = int(key % uint64_t(brick_dims[0]));
+            const int by = int(key / uint64_t(brick_dims[0]) % uint64_t(brick_dims[1]));
+            const int bz = int(key / (uint64_t(brick_dims[0]) * uint64_t(brick_dims[1])));
+            int b[3] = {bx, by, bz};
+            float* base = &brick_min[size_t(slot) * kBrickCells];
+            ++b[a];
+            const float* next_brick = b[a] < brick_dims[a] ? brick(b[0], b[1], b[2]) : nullptr;
+            const float* next_base =
+                next_brick ? &brick_min[size_t(next_brick - brick_cells.data())] : nullptr;
+            size_t i = 0;
+            for (int z = 0; z < kBrick; ++z)
+                for (int y = 0; y < kBrick; ++y)
+                    for (int x = 0; x < kBrick; ++x, ++i) {
+                        const int at[3] = {x, y, z};
+                        float next = 0;
+                        if (at[a] + 1 < kBrick)
+                            next = base[i + stride[a]];
+                        else if (next_base)
+                            next = next_base[i - size_t(kBrick - 1) * stride[a]];
+                        base[i] = std::min(base[i], next);
+                    }
+        }
+    }
+    for (std::vector<float>* v : {&cell_min, &brick_min})
+        for (float& m : *v) m *= scale;
+}
+
 VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, float density_scale,
                      const Transform& object_to_world, const VdbExtraGrids& extra)
     : impl_(std::make_unique<Impl>()) {
@@ -452,6 +564,7 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
     if (impl_->velocity) impl_->measure_velocity();
     try {
         impl_->build_majorants();
+        impl_->build_minorants();
     } catch (const std::runtime_error& e) {
         throw std::runtime_error(path + ": grid '" + grid_name + "': " + e.what());
     }
@@ -555,11 +668,12 @@ void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& v
     grid_box.hi = Vec3(float(im.dims[0]), float(im.dims[1]), float(im.dims[2]));
     float t0 = tmin, t1 = tmax;
     if (!grid_box.intersect({o, d}, t0, t1) || t1 <= t0) return;
-    // Contiguous cells with the same bound are merged into one segment before visiting.
-    MajorantSegment pending{0, 0, 0};
+    // Contiguous cells with the same bounds are merged into one segment before visiting.
+    MajorantSegment pending{0, 0, 0, 0};
     bool go = true;
-    auto take = [&](float maj, float fa, float fb) {
-        if (pending.sigma_major > 0 && (pending.t1 != fa || pending.sigma_major != maj)) {
+    auto take = [&](float maj, float mn, float fa, float fb) {
+        if (pending.sigma_major > 0 &&
+            (pending.t1 != fa || pending.sigma_major != maj || pending.sigma_minor != mn)) {
             go = visitor.visit(pending);
             pending.sigma_major = 0;
             if (!go) return false;
@@ -568,14 +682,16 @@ void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& v
             if (pending.sigma_major > 0)
                 pending.t1 = fb;
             else
-                pending = {fa, fb, maj};
+                pending = {fa, fb, maj, mn};
         }
         return true;
     };
+    const bool minor = im.has_minorants();
     if (!im.sparse) {
         const int lo[3] = {0, 0, 0};
         march_cells(o, d, t0, t1, lo, im.dims, [&](const int* c, float fa, float fb) {
-            return take(im.cell(c[0], c[1], c[2]), fa, fb);
+            const size_t i = (size_t(c[2]) * im.dims[1] + size_t(c[1])) * im.dims[0] + size_t(c[0]);
+            return take(im.cell_max[i], minor ? im.cell_min[i] : 0.0f, fa, fb);
         });
     } else {
         // Bricks first (same t: both scale o and d alike); an absent brick is skipped whole,
@@ -591,10 +707,12 @@ void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& v
                 hi[a] = std::min(lo[a] + kBrick, im.dims[a]);
             }
             const int m = kBrick - 1;
+            const float* mins =
+                minor ? &im.brick_min[size_t(cells - im.brick_cells.data())] : nullptr;
             march_cells(o, d, ba, bb, lo, hi, [&](const int* c, float fa, float fb) {
-                const float maj = cells[(size_t(c[2] & m) * kBrick + size_t(c[1] & m)) * kBrick +
-                                        size_t(c[0] & m)];
-                return take(maj, fa, fb);
+                const size_t i =
+                    (size_t(c[2] & m) * kBrick + size_t(c[1] & m)) * kBrick + size_t(c[0] & m);
+                return take(cells[i], mins ? mins[i] : 0.0f, fa, fb);
             });
             return go;
         });
@@ -638,8 +756,30 @@ float VdbMedium::sigma_t(const Vec3& p_now, float time) const {
         c.acc.emplace(impl_->grid->getConstUnsafeAccessor());
         c.serial = impl_->serial;
     }
-    const float v = openvdb::tools::BoxSampler::sample(*c.acc, openvdb::Vec3R(q.x, q.y, q.z));
-    return std::max(v, 0.0f) * impl_->scale;
+    // Trilinear interpolation (OpenVDB's BoxSampler, written out): when the eight voxels lie in
+    // one leaf node, as they do for most points, they are read from its buffer directly rather
+    // than by eight accessor lookups (a fifth of a dense plume's render time went there).
+    using Leaf = openvdb::FloatTree::LeafNodeType;
+    const float fx = std::floor(q.x), fy = std::floor(q.y), fz = std::floor(q.z);
+    const float tx = q.x - fx, ty = q.y - fy, tz = q.z - fz;
+    const openvdb::Coord ijk{int(fx), int(fy), int(fz)};
+    float v[8]; // v[dx * 4 + dy * 2 + dz]
+    const Leaf* leaf = c.acc->probeConstLeaf(ijk);
+    constexpr int kLast = int(Leaf::DIM) - 1;
+    if (leaf && (ijk.x() & kLast) < kLast && (ijk.y() & kLast) < kLast &&
+        (ijk.z() & kLast) < kLast) {
+        // A leaf's buffer is x-major: offset = x * DIM^2 + y * DIM + z.
+        const float* d = leaf->buffer().data() + Leaf::coordToOffset(ijk);
+        constexpr int sx = int(Leaf::DIM * Leaf::DIM), sy = int(Leaf::DIM);
+        for (int i = 0; i < 8; ++i) v[i] = d[(i >> 2) * sx + (i >> 1 & 1) * sy + (i & 1)];
+    } else {
+        for (int i = 0; i < 8; ++i) v[i] = c.acc->getValue(ijk.offsetBy(i >> 2, i >> 1 & 1, i & 1));
+    }
+    auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
+    const float v00 = lerp(v[0], v[1], tz), v01 = lerp(v[2], v[3], tz);
+    const float v10 = lerp(v[4], v[5], tz), v11 = lerp(v[6], v[7], tz);
+    const float val = lerp(lerp(v00, v01, ty), lerp(v10, v11, ty), tx);
+    return std::max(val, 0.0f) * impl_->scale;
 }
 
 namespace {
@@ -697,7 +837,9 @@ float VdbMedium::max_density() const {
 }
 size_t VdbMedium::memory_bytes() const {
     return impl_->grid->memUsage() +
-           (impl_->cell_max.size() + impl_->brick_cells.size()) * sizeof(float) +
+           (impl_->cell_max.size() + impl_->brick_cells.size() + impl_->cell_min.size() +
+            impl_->brick_min.size()) *
+               sizeof(float) +
            impl_->brick_index.size() * 32;
 }
 

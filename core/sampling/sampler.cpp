@@ -28,11 +28,29 @@ inline __attribute__((always_inline)) uint32_t owen_scramble(uint32_t x, uint32_
 // Sobol dimension 0 is the van der Corput sequence (the bit reversal of the index, folded into
 // get1d/get2d below); dimension 1 has the generator v_k = v_{k-1} xor (v_{k-1} >> 1). Together
 // they form a (0,2)-sequence in base 2.
+// By bytes of the index: the index is scrambled, so its bits are random and a loop that tests
+// them one by one mispredicts half of its branches (it was a tenth of a volume render's time).
+// The product of the generator matrix with i is the xor of its products with i's four bytes.
+struct Sobol1Tables {
+    uint32_t by_byte[4][256];
+    Sobol1Tables() {
+        uint32_t v[32];
+        v[0] = 1u << 31;
+        for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+        for (int b = 0; b < 4; ++b)
+            for (uint32_t x = 0; x < 256; ++x) {
+                uint32_t r = 0;
+                for (int j = 0; j < 8; ++j)
+                    if (x >> j & 1u) r ^= v[8 * b + j];
+                by_byte[b][x] = r;
+            }
+    }
+};
+const Sobol1Tables kSobol1;
+
 uint32_t sobol1(uint32_t i) {
-    uint32_t r = 0;
-    for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
-        if (i & 1u) r ^= v;
-    return r;
+    const auto& t = kSobol1.by_byte;
+    return t[0][i & 0xffu] ^ t[1][i >> 8 & 0xffu] ^ t[2][i >> 16 & 0xffu] ^ t[3][i >> 24];
 }
 
 float to_unit(uint32_t x) {

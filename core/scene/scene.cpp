@@ -110,7 +110,8 @@ void Scene::finalize() {
         ms.push_back(media[m].get());
         motion.push_back(medium_motion(m));
     }
-    medium_set = std::make_unique<MediumSet>(std::move(ms), std::move(motion));
+    medium_set =
+        std::make_unique<MediumSet>(std::move(ms), std::move(motion), settings.control_extinction);
     environment = -1;
     for (size_t i = 0; i < lights.size(); ++i) {
         if (lights[i].is_environment()) environment = int(i);

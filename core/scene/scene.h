@@ -34,6 +34,9 @@ struct RenderSettings {
     int spp = 16;
     int max_depth = 8; // scattering events (surface or medium), not null collisions
     int rr_depth = 3;  // Russian roulette starts after this many events
+    // Russian roulette spares paths whose throughput is at least this (render.rr_threshold;
+    // 1 is the classic rule, which puts every path whose throughput fell at risk).
+    float rr_threshold = 0.5f;
     uint64_t seed = 0;
     FilterType filter = FilterType::Gaussian;
     float filter_radius = 1.5f; // pixels (box: half-width)
@@ -44,6 +47,9 @@ struct RenderSettings {
     // render.medium_light_sampling "equiangular" (true) or "distance": equiangular sampling of
     // point, spot and area lights along homogeneous media, by MIS with distance sampling.
     bool equiangular = true;
+    // render.control_extinction "minorant" (true) or "none": heterogeneous media's minorants
+    // as control extinctions (residual ratio tracking, decomposition tracking; tracking.h).
+    bool control_extinction = true;
     double texture_cache_mb = 1024; // the texture cache's memory bound (TextureCache)
 };
 

@@ -170,10 +170,10 @@ Transform Loader::read_transform(const JsonNode& n) {
 }
 
 void Loader::read_render(const JsonNode& n) {
-    n.allow({"resolution", "spp", "max_depth", "rr_depth", "seed", "filter", "crop", "frames",
-             "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps",
-             "light_selection", "area_light_sampling", "sobol_dimensions",
-             "medium_light_sampling"});
+    n.allow({"resolution", "spp", "max_depth", "rr_depth", "rr_threshold", "seed", "filter", "crop",
+             "frames", "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps",
+             "light_selection", "area_light_sampling", "sobol_dimensions", "medium_light_sampling",
+             "control_extinction"});
     RenderSettings& s = scene_->settings;
     Camera& c = scene_->camera;
     if (auto r = n.get("resolution")) {
@@ -194,6 +194,7 @@ void Loader::read_render(const JsonNode& n) {
     s.texture_cache_mb = n.number_or("texture_cache_mb", s.texture_cache_mb, 16, 1 << 20);
     s.max_depth = n.integer_or("max_depth", s.max_depth, 1, 1024);
     s.rr_depth = n.integer_or("rr_depth", s.rr_depth, 1, 1024);
+    s.rr_threshold = float(n.number_or("rr_threshold", s.rr_threshold, 0.01, 1));
     s.sobol_dimensions = n.integer_or("sobol_dimensions", s.sobol_dimensions, 0, 1 << 16);
     if (auto sd = n.get("seed")) s.seed = sd->uinteger();
     if (auto dl = n.get("direct_lighting")) {
@@ -217,8 +218,10 @@ void Loader::read_render(const JsonNode& n) {
             s.light_selection = LightSelection::Power;
         else if (v == "uniform")
             s.light_selection = LightSelection::Uniform;
+        else if (v == "all")
+            s.light_selection = LightSelection::All;
         else
-            ls->fail("unknown strategy '" + v + "'; allowed: auto, tree, power, uniform");
+            ls->fail("unknown strategy '" + v + "'; allowed: auto, all, tree, power, uniform");
     }
     if (auto as = n.get("area_light_sampling")) {
         const std::string v = as->string();
@@ -231,6 +234,12 @@ void Loader::read_render(const JsonNode& n) {
         if (v != "equiangular" && v != "distance")
             ms->fail("unknown strategy '" + v + "'; allowed: equiangular, distance");
         s.equiangular = v == "equiangular";
+    }
+    if (auto ce = n.get("control_extinction")) {
+        const std::string v = ce->string();
+        if (v != "minorant" && v != "none")
+            ce->fail("unknown control '" + v + "'; allowed: minorant, none");
+        s.control_extinction = v == "minorant";
     }
     c.crop_x0 = 0, c.crop_y0 = 0, c.crop_x1 = c.width, c.crop_y1 = c.height;
     if (auto cr = n.get("crop")) {

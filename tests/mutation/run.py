@@ -108,8 +108,19 @@ MUTATIONS = [
      PT, "        if (dist > 0) dir = to / dist;\n", "        if (dist > 0) dir = ls.wi;\n"),
     ("ratio-tracking-biased", "ratio tracking's transmittance slightly too high",
      "core/media/tracking.cpp",
-     "            tr *= Rgb(1.0f) - med.chroma * (med.sigma_t(ray.at(t), ray.time) / s.sigma_major);\n",
-     "            tr *= Rgb(1.0f) - med.chroma * (0.97f * med.sigma_t(ray.at(t), ray.time) / s.sigma_major);\n"),
+     "                const float residual = std::max(med.sigma_t(ray.at(t), ray.time) - minor, 0.0f);\n",
+     "                const float residual = std::max(0.97f * med.sigma_t(ray.at(t), ray.time) - minor, 0.0f);\n"),
+    ("residual-control-depth+5%", "residual ratio tracking: the control's optical depth 5% too large",
+     "core/media/tracking.cpp",
+     "    if (tau_c > 0) tr *= control(tau_c);\n", "    if (tau_c > 0) tr *= control(1.05 * tau_c);\n"),
+    ("minorant-too-high", "a VDB's minorants 10% above the least density they bound",
+     "core/media/vdb_medium.cpp",
+     "        for (float& m : *v) m *= scale;\n", "        for (float& m : *v) m *= scale * 1.1f;\n"),
+    ("every-light-pmf-half", "every-light sampling: MIS takes the probability 1 for 1/2",
+     "core/lights/light_sampler.cpp",
+     "    if (mode_ == LightSelection::All) return 1;\n", "    if (mode_ == LightSelection::All) return 0.5f;\n"),
+    ("roulette-survivor-weight+5%", "Russian roulette's survivors weigh 5% too much", PT,
+     "                beta /= 1 - q;\n", "                beta /= (1 - q) / 1.05f;\n"),
 ]
 
 # The farm's tests (in-process coordinator and real processes on loopback).

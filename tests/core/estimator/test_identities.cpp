@@ -177,6 +177,7 @@ struct Case {
     int spp, spp_catchers;
     std::string split;
     double resolution = 0.02;
+    int seeds = 16;
 };
 
 std::string shared_dir() {
@@ -229,6 +230,11 @@ std::vector<Case> cases() {
                  {"ball"},
                  128,
                  96});
+    // With catchers the per-seed differences of this case are far from normal (caustics
+    // through the ball onto the floor): with 16 seeds one seed set gave 6 standard errors and
+    // the next four sets 0.3 to 0.7, and 96 seeds from the first 0.8. 32 seeds keep the
+    // t-test honest.
+    c.back().seeds = 32;
     c.push_back({"TwoSidedEmissiveCaster",
                  identity_stage(R"(,
         {"name": "glow", "shape": {"type": "box"}, "material": {"type": "emission", "radiance": [4, 2, 1], "two_sided": true},
@@ -377,6 +383,7 @@ void check_identity(const std::string& name, bool with_catchers, const std::stri
     const Case& c = find_case(name);
     IdentityOptions o;
     o.spp = with_catchers ? c.spp_catchers : c.spp;
+    o.seeds = c.seeds;
     o.split = c.split;
     o.resolution = c.resolution;
     std::string doc = c.json;

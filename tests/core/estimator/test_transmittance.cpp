@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
 
@@ -27,12 +28,13 @@ MeanError escape_fraction(const MediumSet& ms, const Ray& ray, float tmax, int n
 }
 
 MeanError ratio_estimate(const MediumSet& ms, int m, const Ray& ray, float tmax, int n,
-                         uint64_t seed) {
+                         uint64_t seed, uint64_t* lookups = nullptr) {
     Pcg32 rng(seed, 2);
     TrackingStats ts;
     std::vector<double> v;
     v.reserve(n);
     for (int i = 0; i < n; ++i) v.push_back(ms.transmittance(m, ray, tmax, rng, ts).x);
+    if (lookups) *lookups = ts.density_lookups;
     return mean_error(v);
 }
 
@@ -210,8 +212,11 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
                 const float st = vdb.sigma_t(ray.at(t), time);
                 if (st != vdb.sigma_t(ray.at(t), 0.5f)) ++moved; // 0.5: the frame itself
                 float bound = 0;
-                for (const auto& sg : segs)
+                for (const auto& sg : segs) {
                     if (t >= sg.t0 && t <= sg.t1) bound = std::max(bound, sg.sigma_major);
+                    // A blurred lookup reads density elsewhere: nothing bounds it from below.
+                    ASSERT_EQ(sg.sigma_minor, 0.0f);
+                }
                 ASSERT_LE(st, bound * (1 + 1e-5f))
                     << (sparse ? "bricks" : "dense") << ", scale " << scale << ": ray " << i
                     << " t " << t << " time " << time;
@@ -269,9 +274,12 @@ TEST(Transmittance, VdbMatchesQuadratureOfTheTrilinearDensity) {
     const openvdb::FloatGrid::Ptr grid = noise_grid();
     const float scale = 4.0f;
     const VdbMedium vdb(write_vdb(dir, "noise.vdb", grid), "density", scale, Transform());
-    const MediumSet ms({&vdb});
+    // Residual ratio tracking (the default: minorants as control) and plain ratio tracking.
+    const MediumSet residual({&vdb}), plain({&vdb}, {}, false);
     const openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sampler(
         *grid);
+    double var_residual = 0, var_plain = 0;
+    uint64_t lookups_residual = 0, lookups_plain = 0;
     const Ray rays[] = {{{-0.5f, 0.42f, 0.5f}, {1, 0, 0}},
                         {{0.5f, -0.5f, 0.5f}, normalize(Vec3(0.1f, 1, 0.05f))},
                         {{-0.2f, 0.625f, -0.3f}, normalize(Vec3(1, 0.2f, 1))},
@@ -285,12 +293,122 @@ TEST(Transmittance, VdbMatchesQuadratureOfTheTrilinearDensity) {
             depth += std::max(0.0f, sampler.wsSample(openvdb::Vec3d(p.x, p.y, p.z))) * len / steps;
         }
         const double expected = std::exp(-scale * depth);
-        const MeanError r = ratio_estimate(ms, 0, ray, float(len), 40000, 77);
-        EXPECT_NEAR(r.mean, expected, 4.5 * r.stderr_ + 1e-4)
-            << "ray from " << ray.o.x << "," << ray.o.y << "," << ray.o.z << ": optical depth "
-            << scale * depth;
+        for (const MediumSet* ms : {&residual, &plain}) {
+            uint64_t lookups = 0;
+            const MeanError r = ratio_estimate(*ms, 0, ray, float(len), 40000, 77, &lookups);
+            EXPECT_NEAR(r.mean, expected, 4.5 * r.stderr_ + 1e-4)
+                << (ms == &plain ? "ratio" : "residual ratio") << " tracking, ray from " << ray.o.x
+                << "," << ray.o.y << "," << ray.o.z << ": optical depth " << scale * depth;
+            (ms == &plain ? var_plain : var_residual) += r.stderr_ * r.stderr_;
+            (ms == &plain ? lookups_plain : lookups_residual) += lookups;
+        }
         EXPECT_GT(expected, 0.01);
         EXPECT_LT(expected, 0.99);
+    }
+    // The control pays even on this grid, whose voxels are jittered by +-20 % (so minorants are
+    // low): measured 0.57x the variance for 0.98x the lookups.
+    std::printf("residual / ratio tracking: variance %.3f, lookups %.3f\n",
+                var_residual / var_plain, double(lookups_residual) / double(lookups_plain));
+    EXPECT_LT(var_residual, 0.7 * var_plain);
+    EXPECT_LT(double(lookups_residual), double(lookups_plain));
+}
+
+// Minorants: the density is never below a segment's minorant (nor the minorant above its
+// majorant), in the dense and the brick store alike; they are useful (mostly well above 0 inside
+// the blobs), and an active tile's interior is known exactly.
+TEST(Transmittance, VdbMinorantsBoundDensityFromBelow) {
+    const std::string dir = make_temp_dir("vdbmin");
+    openvdb::FloatGrid::Ptr grid = noise_grid();
+    // A tile of 0.7, x in [64, 128) voxels: world x in [1.33, 2.67) at 1/48 per voxel.
+    grid->tree().fill(openvdb::CoordBBox({64, 0, 0}, {127, 47, 47}), 0.7f, true);
+    ASSERT_GT(grid->tree().activeTileCount(), 0u);
+    const std::string path = write_vdb(dir, "noise-tile.vdb", grid);
+    for (const bool sparse : {false, true}) {
+        VdbMedium::force_sparse_majorants(sparse);
+        const VdbMedium vdb(path, "density", 3.0f, Transform::rotate(30, {0, 1, 1}));
+        const VdbMedium straight(path, "density", 3.0f, Transform());
+        VdbMedium::force_sparse_majorants(false);
+        const char* store = sparse ? "bricks" : "dense";
+        Pcg32 rng(29, 9);
+        std::vector<MajorantSegment> segs;
+        int checked = 0, useful = 0, positive = 0;
+        for (int i = 0; i < 2000; ++i) {
+            const Vec3 o(rng.uniform() * 3 - 1.5f, rng.uniform() * 3 - 1.5f, -2);
+            const Vec3 target(rng.uniform() * 1.6f - 0.6f, rng.uniform() * 1.6f - 0.6f,
+                              rng.uniform());
+            const Ray ray{o, normalize(target - o)};
+            segs.clear();
+            vdb.majorants(ray, 0, 10, segs);
+            for (const MajorantSegment& sg : segs) {
+                ASSERT_GE(sg.sigma_minor, 0.0f) << store;
+                ASSERT_LE(sg.sigma_minor, sg.sigma_major) << store;
+                for (int k = 0; k < 8; ++k) {
+                    const float t = sg.t0 + (sg.t1 - sg.t0) * rng.uniform();
+                    const float st = vdb.sigma_t(ray.at(t), 0);
+                    ASSERT_GE(st, sg.sigma_minor * (1 - 1e-5f))
+                        << store << ": ray " << i << " t " << t;
+                    ++checked;
+                    if (st > 0.3f) {
+                        ++positive;
+                        if (sg.sigma_minor > 0.25f * st) ++useful;
+                    }
+                }
+            }
+        }
+        EXPECT_GT(checked, 1000) << store;
+        EXPECT_GT(useful, positive / 3) << store << ": minorants mostly 0 where density is";
+        // Along x through the tile: its cells, but for the last (whose interpolation reads the
+        // zeros beyond), have minorant = majorant = 0.7 * 3.
+        segs.clear();
+        straight.majorants({{0, 0.5f, 0.5f}, {1, 0, 0}}, 0, 4, segs);
+        double known = 0;
+        for (const MajorantSegment& sg : segs)
+            if (sg.t0 >= 1.33f && sg.t1 <= 2.67f && sg.sigma_minor == sg.sigma_major) {
+                EXPECT_NEAR(sg.sigma_minor, 2.1f, 1e-5f) << store;
+                known += sg.t1 - sg.t0;
+            }
+        EXPECT_NEAR(known, 60.0 / 48, 1e-3) << store << ": the tile's interior";
+    }
+}
+
+// Decomposition tracking decides every tentative collision as delta tracking does (the same
+// random numbers, the same events and throughput factors), with fewer density lookups: on one
+// medium, on two overlapping ones, and for a chromatic medium's hero-channel tracking.
+TEST(Transmittance, DecompositionTrackingMakesDeltaTrackingsEventsWithFewerLookups) {
+    const std::string dir = make_temp_dir("vdbdecomp");
+    const std::string path = write_vdb(dir, "noise.vdb", noise_grid());
+    VdbMedium vdb(path, "density", 12.0f, Transform());
+    VdbMedium tinted(path, "density", 12.0f, Transform());
+    tinted.chroma = Rgb(1.0f, 0.6f, 0.3f);
+    const HomogeneousBoxMedium fog(0.8f, Transform::translate({0.5f, 0.5f, 0.5f}) *
+                                             Transform::scale(Vec3(0.4f)));
+    const std::vector<std::vector<const Medium*>> sets = {{&vdb}, {&vdb, &fog}, {&tinted}};
+    for (size_t k = 0; k < sets.size(); ++k) {
+        const MediumSet with(sets[k]), without(sets[k], {}, false);
+        Pcg32 rays(3, 3), a(5, 1), b(5, 1);
+        TrackingStats sa, sb;
+        int collided = 0;
+        for (int i = 0; i < 20000; ++i) {
+            const Vec3 o(rays.uniform() * 2 - 0.5f, rays.uniform() * 2 - 0.5f, -1);
+            const Vec3 target(rays.uniform(), rays.uniform(), rays.uniform());
+            const Ray ray{o, normalize(target - o)};
+            SpectralTrack ta, tb;
+            ta.hero = tb.hero = i % 3;
+            const bool spectral = tinted.chroma.y != 1 && k == 2;
+            const MediumEvent ea = with.delta_track(ray, 0, 5, 0, a, sa, spectral ? &ta : nullptr);
+            const MediumEvent eb =
+                without.delta_track(ray, 0, 5, 0, b, sb, spectral ? &tb : nullptr);
+            ASSERT_EQ(ea.collided, eb.collided) << "set " << k << ", ray " << i;
+            ASSERT_EQ(ea.t, eb.t) << "set " << k << ", ray " << i;
+            ASSERT_EQ(ea.medium, eb.medium) << "set " << k << ", ray " << i;
+            ASSERT_EQ(ta.factor.x, tb.factor.x) << "set " << k << ", ray " << i;
+            ASSERT_EQ(ta.factor.z, tb.factor.z) << "set " << k << ", ray " << i;
+            collided += ea.collided;
+        }
+        EXPECT_GT(collided, 2000) << "set " << k;
+        std::printf("set %zu: lookups %.3f of delta tracking's\n", k,
+                    double(sa.density_lookups) / double(sb.density_lookups));
+        EXPECT_LT(double(sa.density_lookups), 0.9 * double(sb.density_lookups)) << "set " << k;
     }
 }
 

@@ -205,5 +205,27 @@ TEST(LightSelection, ProbabilitiesSumToOneAndSampleFollowsThem) {
     EXPECT_EQ(power.pmf(under, 0), power.pmf(across, 0));
 }
 
+// With a few lights there is no choice: every light is sampled at every vertex, each with
+// probability 1 (what MIS must use), and sample() has nothing to pick. Auto takes that up to
+// kEveryLightUpTo lights and chooses beyond.
+TEST(LightSelection, FewLightsAreEachSampledWithProbabilityOne) {
+    TriangleMesh quad = make_quad();
+    const std::vector<Light> many = light_set(&quad);
+    const std::vector<Light> few(many.end() - 3, many.end()); // area, sun, sky
+    Bounds3 scene;
+    scene.extend({-5, 0, -5}), scene.extend({5, 3, 5});
+    for (LightSelection mode : {LightSelection::All, LightSelection::Auto}) {
+        const LightSampler sampler(few, scene, mode);
+        EXPECT_TRUE(sampler.every_light());
+        for (size_t i = 0; i < few.size(); ++i) EXPECT_EQ(sampler.pmf(Vec3(1, 1, 1), int(i)), 1);
+        float pmf = 7;
+        EXPECT_EQ(sampler.sample(Vec3(0.0f), 0.3f, &pmf), -1);
+        EXPECT_EQ(pmf, 0);
+    }
+    std::vector<Light> five(many.end() - 5, many.end());
+    EXPECT_FALSE(LightSampler(five, scene, LightSelection::Auto).every_light());
+    EXPECT_FALSE(LightSampler(few, scene, LightSelection::Power).every_light());
+}
+
 } // namespace
 } // namespace umbra::test

@@ -28,10 +28,11 @@ std::string write_grid(const std::string& dir, const std::string& name,
 
 // Optical depth along a ray from the majorant segments: sum of majorant x length.
 struct Depth : MajorantVisitor {
-    double depth = 0;
+    double depth = 0, minor_depth = 0;
     int segments = 0;
     bool visit(const MajorantSegment& s) override {
         depth += double(s.sigma_major) * double(s.t1 - s.t0);
+        minor_depth += double(s.sigma_minor) * double(s.t1 - s.t0);
         ++segments;
         return true;
     }
@@ -77,6 +78,7 @@ TEST(SparseMajorants, BricksBoundLikeTheDenseGridOnAnOrdinaryGrid) {
         return float((state = state * 6364136223846793005ull + 1442695040888963407ull) >> 40) /
                float(1 << 24);
     };
+    double minor_seen = 0;
     for (int r = 0; r < 500; ++r) {
         const Vec3 o(4 * u() - 2, 4 * u() - 2, 4 * u() - 2);
         const Vec3 d = normalize(Vec3(u() - 0.5f, u() - 0.5f, u() - 0.5f));
@@ -84,7 +86,10 @@ TEST(SparseMajorants, BricksBoundLikeTheDenseGridOnAnOrdinaryGrid) {
         dense.march({o, d}, 0, 10, a);
         sparse.march({o, d}, 0, 10, b);
         ASSERT_NEAR(a.depth, b.depth, 1e-4 * (1 + a.depth)) << "ray " << r;
+        ASSERT_NEAR(a.minor_depth, b.minor_depth, 1e-4 * (1 + a.minor_depth)) << "ray " << r;
+        minor_seen += a.minor_depth;
     }
+    EXPECT_GT(minor_seen, 1.0) << "the ball's interior has minorants";
 }
 
 } // namespace
