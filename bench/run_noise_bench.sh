@@ -33,3 +33,12 @@ EVENTS=(--variant "$NONE" --variant "$(ev auto)" --variant "$(ev light_first)" -
 # A dense plume (density scale 150) seen directly, no catchers; variance inside the plume.
 "$B" --scene "$ROOT/bench/scenes/cornell-smoke-dense.json" --seeds "$SEEDS" --spp 16 \
   --region 54,35,76,90 "${EVENTS[@]}"
+# A dense plume under sun and sky (density scale 300, albedo 0.9), variance inside the plume:
+# the default against the strategies before it ("before": one light chosen by power, the classic
+# Russian roulette, no minorants), and each of the three changes undone alone.
+BEFORE='{"render":{"light_selection":"power","rr_threshold":1,"control_extinction":"none"}}'
+"$B" --scene "$ROOT/bench/scenes/plume-sun-sky.json" --seeds "$SEEDS" --spp 16 \
+  --region 54,40,74,100 --variant "default={}" --variant "before=$BEFORE" \
+  --variant 'power={"render":{"light_selection":"power"}}' \
+  --variant 'classic roulette={"render":{"rr_threshold":1}}' \
+  --variant 'no minorants={"render":{"control_extinction":"none"}}'
