@@ -64,6 +64,11 @@ struct VdbMedium::Impl {
         return (uint64_t(bz) * uint64_t(brick_dims[1]) + uint64_t(by)) * uint64_t(brick_dims[0]) +
                uint64_t(bx);
     }
+    // Cell (x, y, z)'s place within its brick (x fastest).
+    static size_t in_brick(int x, int y, int z) {
+        const int m = kBrick - 1;
+        return (size_t(z & m) * kBrick + size_t(y & m)) * kBrick + size_t(x & m);
+    }
     // The brick's cells, or null when it holds none.
     const float* brick(int bx, int by, int bz) const {
         const auto it = brick_index.find(brick_key(bx, by, bz));
@@ -82,9 +87,7 @@ struct VdbMedium::Impl {
                     std::to_string(kMaxMajorantCells * sizeof(float) >> 20) + " MB");
             brick_cells.resize(brick_cells.size() + kBrickCells, 0.0f);
         }
-        const int m = kBrick - 1;
-        return brick_cells[size_t(it->second) * kBrickCells +
-                           (size_t(z & m) * kBrick + size_t(y & m)) * kBrick + size_t(x & m)];
+        return brick_cells[size_t(it->second) * kBrickCells + in_brick(x, y, z)];
     }
     bool has_majorants() const { return sparse ? !brick_cells.empty() : !cell_max.empty(); }
     // Minorants beside the majorants, in the same layout (cell_min as cell_max, brick_min as
@@ -99,9 +102,7 @@ struct VdbMedium::Impl {
         const auto it =
             brick_index.find(brick_key(x >> kBrickLog2, y >> kBrickLog2, z >> kBrickLog2));
         if (it == brick_index.end()) return nullptr;
-        const int m = kBrick - 1;
-        return &brick_min[size_t(it->second) * kBrickCells +
-                          (size_t(z & m) * kBrick + size_t(y & m)) * kBrick + size_t(x & m)];
+        return &brick_min[size_t(it->second) * kBrickCells + in_brick(x, y, z)];
     }
 
     // Extra grids (VdbExtraGrids), each with its own transform.
@@ -441,8 +442,11 @@ void VdbMedium::Impl::build_minorants() {
     // axis by axis. Each pass runs in increasing order along its axis, so the neighbour it reads
     // is not yet overwritten (bricks in increasing key order, which is z, y, x major: a
     // neighbour brick comes after).
-    std::vector<std::pair<uint64_t, uint32_t>> bricks(brick_index.begin(), brick_index.end());
-    std::sort(bricks.begin(), bricks.end());
+    std::vector<std::pair<uint64_t, uint32_t>> bricks;
+    if (sparse) {
+        bricks.assign(brick_index.begin(), brick_index.end());
+        std::sort(bricks.begin(), bricks.end());
+    }
     for (int a = 0; a < 3; ++a) {
         if (!sparse) {
             const size_t stride[3] = {1, size_t(dims[0]), size_t(dims[0]) * dims[1]};
@@ -706,12 +710,10 @@ void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& v
                 lo[a] = b[a] << kBrickLog2;
                 hi[a] = std::min(lo[a] + kBrick, im.dims[a]);
             }
-            const int m = kBrick - 1;
             const float* mins =
                 minor ? &im.brick_min[size_t(cells - im.brick_cells.data())] : nullptr;
             march_cells(o, d, ba, bb, lo, hi, [&](const int* c, float fa, float fb) {
-                const size_t i =
-                    (size_t(c[2] & m) * kBrick + size_t(c[1] & m)) * kBrick + size_t(c[0] & m);
+                const size_t i = Impl::in_brick(c[0], c[1], c[2]);
                 return take(cells[i], mins ? mins[i] : 0.0f, fa, fb);
             });
             return go;

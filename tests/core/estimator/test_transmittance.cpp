@@ -111,6 +111,13 @@ openvdb::FloatGrid::Ptr noise_grid() {
     return grid;
 }
 
+// A ray from a plane in front of noise_grid() toward a point in or near it.
+Ray ray_at_the_grid(Pcg32& rng) {
+    const Vec3 o(rng.uniform() * 3 - 1.5f, rng.uniform() * 3 - 1.5f, -2);
+    const Vec3 target(rng.uniform() * 1.6f - 0.6f, rng.uniform() * 1.6f - 0.6f, rng.uniform());
+    return {o, normalize(target - o)};
+}
+
 TEST(Transmittance, VdbMajorantsBoundDensity) {
     const std::string dir = make_temp_dir("vdbmaj");
     const VdbMedium vdb(write_vdb(dir, "noise.vdb", noise_grid()), "density", 3.0f,
@@ -119,9 +126,7 @@ TEST(Transmittance, VdbMajorantsBoundDensity) {
     std::vector<MajorantSegment> segs;
     int checked = 0, below_global = 0;
     for (int i = 0; i < 2000; ++i) {
-        const Vec3 o(rng.uniform() * 3 - 1.5f, rng.uniform() * 3 - 1.5f, -2);
-        const Vec3 target(rng.uniform() * 1.6f - 0.6f, rng.uniform() * 1.6f - 0.6f, rng.uniform());
-        const Ray ray{o, normalize(target - o)};
+        const Ray ray = ray_at_the_grid(rng);
         segs.clear();
         vdb.majorants(ray, 0, 10, segs);
         for (size_t s = 0; s < segs.size(); ++s) {
@@ -201,10 +206,7 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
         std::vector<MajorantSegment> segs;
         int checked = 0, moved = 0;
         for (int i = 0; i < 1500; ++i) {
-            const Vec3 o(rng.uniform() * 3 - 1.5f, rng.uniform() * 3 - 1.5f, -2);
-            const Vec3 target(rng.uniform() * 1.6f - 0.6f, rng.uniform() * 1.6f - 0.6f,
-                              rng.uniform());
-            const Ray ray{o, normalize(target - o)};
+            const Ray ray = ray_at_the_grid(rng);
             segs.clear();
             vdb.majorants(ray, 0, 10, segs);
             for (int k = 0; k < 24; ++k) {
@@ -333,10 +335,7 @@ TEST(Transmittance, VdbMinorantsBoundDensityFromBelow) {
         std::vector<MajorantSegment> segs;
         int checked = 0, useful = 0, positive = 0;
         for (int i = 0; i < 2000; ++i) {
-            const Vec3 o(rng.uniform() * 3 - 1.5f, rng.uniform() * 3 - 1.5f, -2);
-            const Vec3 target(rng.uniform() * 1.6f - 0.6f, rng.uniform() * 1.6f - 0.6f,
-                              rng.uniform());
-            const Ray ray{o, normalize(target - o)};
+            const Ray ray = ray_at_the_grid(rng);
             segs.clear();
             vdb.majorants(ray, 0, 10, segs);
             for (const MajorantSegment& sg : segs) {
