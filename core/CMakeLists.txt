@@ -30,6 +30,7 @@ add_library(umbra_core STATIC
   camera/camera.cpp
   media/homogeneous_medium.cpp
   media/vdb_medium.cpp
+  media/empty_space.cpp
   media/tracking.cpp
   media/blackbody.cpp
   scene/json_node.cpp

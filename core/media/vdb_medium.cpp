@@ -1,5 +1,7 @@
 #include "core/media/vdb_medium.h"
 
+#include "core/media/empty_space.h"
+
 #include <atomic>
 #include <cmath>
 #include <mutex>
@@ -30,6 +32,14 @@ constexpr int kBrickLog2 = 4;
 constexpr int kBrick = 1 << kBrickLog2;
 constexpr size_t kBrickCells = size_t(kBrick) * kBrick * kBrick;
 bool g_force_sparse_majorants = false;
+bool g_skip_empty_space = true;
+bool g_dense_density = true;
+// A grid whose leaves fill a small box is also kept as one dense array of its values over that
+// box: a density lookup is then eight loads, with no tree walk and no leaf edges (a third of the
+// stencils straddle two or more 8^3 leaves). Up to this many voxels (64 MB), and only when the
+// box is at most kDenseVoxelsPerStored times the voxels the leaves store.
+constexpr uint64_t kMaxDenseDensityVoxels = uint64_t(16) << 20;
+constexpr uint64_t kDenseVoxelsPerStored = 8;
 constexpr int kBlock = 1 << kBlockLog2;
 
 void init_openvdb_once() {
@@ -95,6 +105,21 @@ struct VdbMedium::Impl {
     // when unknown (velocity blur reads density elsewhere): the minorant is then 0.
     std::vector<float> cell_min, brick_min;
     bool has_minorants() const { return sparse ? !brick_min.empty() : !cell_min.empty(); }
+    // Empty-space skipping (empty_space.h), in the same layout again: each cell's chessboard
+    // distance to the nearest cell with a positive majorant, within the dense grid or within its
+    // own brick (the walk inside a brick never leaves it). Empty: no skipping. One byte a cell.
+    std::vector<uint8_t> cell_reach, brick_reach;
+    void build_reach();
+    // The dense copy of the density grid's values (unscaled, as stored; z fastest), over the
+    // index box [dense_lo, dense_lo + dense_dims); empty when the grid is too large or sparse.
+    // Stencils that reach outside the box read the tree.
+    std::vector<float> dense;
+    openvdb::Coord dense_lo;
+    int dense_dims[3] = {0, 0, 0};
+    // Stencil origins (the least corner of the eight voxels) that lie in the box, per axis:
+    // dense_dims - 1, or 0 without a copy, so that no lookup uses it.
+    unsigned dense_stencils[3] = {0, 0, 0};
+    void build_dense();
     // Cell (x, y, z)'s minorant for writing; null outside the grid or where no brick is.
     float* min_slot(int x, int y, int z) {
         if (x < 0 || y < 0 || z < 0 || x >= dims[0] || y >= dims[1] || z >= dims[2]) return nullptr;
@@ -489,6 +514,43 @@ void VdbMedium::Impl::build_minorants() {
         for (float& m : *v) m *= scale;
 }
 
+void VdbMedium::Impl::build_dense() {
+    const openvdb::FloatTree& tree = grid->tree();
+    openvdb::CoordBBox box;
+    if (!tree.evalLeafBoundingBox(box) || box.empty()) return;
+    const uint64_t stored = uint64_t(tree.leafCount()) * openvdb::FloatTree::LeafNodeType::SIZE;
+    uint64_t voxels = 1;
+    for (int a = 0; a < 3; ++a) voxels *= uint64_t(box.dim()[a]);
+    if (voxels > kMaxDenseDensityVoxels || voxels > kDenseVoxelsPerStored * stored) return;
+    dense_lo = box.min();
+    for (int a = 0; a < 3; ++a) {
+        dense_dims[a] = int(box.dim()[a]);
+        dense_stencils[a] = unsigned(dense_dims[a] - 1);
+    }
+    dense.resize(voxels);
+    // Every stored value, active or not, and tiles' values: what the tree's lookups return.
+    const auto acc = grid->getConstUnsafeAccessor();
+    size_t i = 0;
+    for (int x = 0; x < dense_dims[0]; ++x)
+        for (int y = 0; y < dense_dims[1]; ++y)
+            for (int z = 0; z < dense_dims[2]; ++z, ++i)
+                dense[i] = acc.getValue(dense_lo.offsetBy(x, y, z));
+}
+
+void VdbMedium::Impl::build_reach() {
+    if (!has_majorants()) return;
+    if (!sparse) {
+        cell_reach = chessboard_distance(cell_max.data(), dims);
+        return;
+    }
+    brick_reach.resize(brick_cells.size());
+    const int n[3] = {kBrick, kBrick, kBrick};
+    for (size_t b = 0; b < brick_cells.size(); b += kBrickCells) {
+        const std::vector<uint8_t> r = chessboard_distance(&brick_cells[b], n);
+        std::copy(r.begin(), r.end(), brick_reach.begin() + ptrdiff_t(b));
+    }
+}
+
 VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, float density_scale,
                      const Transform& object_to_world, const VdbExtraGrids& extra)
     : impl_(std::make_unique<Impl>()) {
@@ -569,6 +631,8 @@ VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, floa
     try {
         impl_->build_majorants();
         impl_->build_minorants();
+        if (g_skip_empty_space) impl_->build_reach();
+        if (g_dense_density) impl_->build_dense();
     } catch (const std::runtime_error& e) {
         throw std::runtime_error(path + ": grid '" + grid_name + "': " + e.what());
     }
@@ -621,10 +685,13 @@ void VdbMedium::Impl::measure_velocity() {
 namespace {
 
 // Amanatides-Woo traversal of the unit cells [lo, hi) crossed by o + t d for t in [t0, t1];
-// visit(cell, t_enter, t_exit) for each, in order, until it returns false.
-template <class Visit>
+// visit(cell, t_enter, t_exit) for each, in order, until it returns false. reach(cell) is the
+// cell's chessboard distance to anything (empty_space.h): from a cell at distance k >= 2 the walk
+// leaves the empty cube of the cells within k - 1 in one step, visiting none of them (they are
+// empty, so visit would do nothing with them).
+template <class Reach, class Visit>
 void march_cells(const Vec3& o, const Vec3& d, float t0, float t1, const int lo[3], const int hi[3],
-                 Visit&& visit) {
+                 Reach&& reach, Visit&& visit) {
     const Vec3 p = o + d * t0;
     int cell[3], step[3];
     float next[3], delta[3];
@@ -647,6 +714,33 @@ void march_cells(const Vec3& o, const Vec3& d, float t0, float t1, const int lo[
     }
     float t = t0;
     while (t < t1) {
+        if (const int r = int(reach(cell)) - 1; r > 0) {
+            // The cube [cell - r, cell + r] is empty: go to where the ray leaves it.
+            int axis = 0;
+            float t_exit = kInfinity;
+            for (int a = 0; a < 3; ++a) {
+                if (step[a] == 0) continue;
+                const float face = float(step[a] > 0 ? cell[a] + r + 1 : cell[a] - r);
+                const float ta = (face - o[a]) / d[a];
+                if (ta < t_exit) t_exit = ta, axis = a;
+            }
+            if (!(t_exit < t1)) return;
+            t = std::max(t, t_exit);
+            // The exit axis steps out of the cube; rounding may not move the others out of it.
+            int c[3];
+            for (int a = 0; a < 3; ++a)
+                c[a] = a == axis
+                           ? cell[a] + step[a] * (r + 1)
+                           : std::clamp(int(std::floor(o[a] + d[a] * t)), cell[a] - r, cell[a] + r);
+            for (int a = 0; a < 3; ++a) {
+                if (c[a] < lo[a] || c[a] >= hi[a]) return;
+                cell[a] = c[a];
+                if (step[a] != 0)
+                    next[a] =
+                        std::max(t, (float(step[a] > 0 ? cell[a] + 1 : cell[a]) - o[a]) / d[a]);
+            }
+            continue;
+        }
         const int axis =
             next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
         const float t_exit = std::min(next[axis], t1);
@@ -693,37 +787,62 @@ void VdbMedium::march(const Ray& ray, float tmin, float tmax, MajorantVisitor& v
     const bool minor = im.has_minorants();
     if (!im.sparse) {
         const int lo[3] = {0, 0, 0};
-        march_cells(o, d, t0, t1, lo, im.dims, [&](const int* c, float fa, float fb) {
-            const size_t i = (size_t(c[2]) * im.dims[1] + size_t(c[1])) * im.dims[0] + size_t(c[0]);
-            return take(im.cell_max[i], minor ? im.cell_min[i] : 0.0f, fa, fb);
-        });
+        auto index = [&](const int* c) {
+            return (size_t(c[2]) * im.dims[1] + size_t(c[1])) * im.dims[0] + size_t(c[0]);
+        };
+        const uint8_t* reach = im.cell_reach.empty() ? nullptr : im.cell_reach.data();
+        march_cells(
+            o, d, t0, t1, lo, im.dims,
+            [&](const int* c) { return reach ? reach[index(c)] : uint8_t(0); },
+            [&](const int* c, float fa, float fb) {
+                const size_t i = index(c);
+                return take(im.cell_max[i], minor ? im.cell_min[i] : 0.0f, fa, fb);
+            });
     } else {
         // Bricks first (same t: both scale o and d alike); an absent brick is skipped whole,
         // a present one walked cell by cell.
         const Vec3 ob = o / float(kBrick), db = d / float(kBrick);
         const int blo[3] = {0, 0, 0};
-        march_cells(ob, db, t0, t1, blo, im.brick_dims, [&](const int* b, float ba, float bb) {
-            const float* cells = im.brick(b[0], b[1], b[2]);
-            if (!cells) return true;
-            int lo[3], hi[3];
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = b[a] << kBrickLog2;
-                hi[a] = std::min(lo[a] + kBrick, im.dims[a]);
-            }
-            const float* mins =
-                minor ? &im.brick_min[size_t(cells - im.brick_cells.data())] : nullptr;
-            march_cells(o, d, ba, bb, lo, hi, [&](const int* c, float fa, float fb) {
-                const size_t i = Impl::in_brick(c[0], c[1], c[2]);
-                return take(cells[i], mins ? mins[i] : 0.0f, fa, fb);
+        auto no_reach = [](const int*) { return uint8_t(0); };
+        march_cells(
+            ob, db, t0, t1, blo, im.brick_dims, no_reach, [&](const int* b, float ba, float bb) {
+                const float* cells = im.brick(b[0], b[1], b[2]);
+                if (!cells) return true;
+                int lo[3], hi[3];
+                for (int a = 0; a < 3; ++a) {
+                    lo[a] = b[a] << kBrickLog2;
+                    hi[a] = std::min(lo[a] + kBrick, im.dims[a]);
+                }
+                const float* mins =
+                    minor ? &im.brick_min[size_t(cells - im.brick_cells.data())] : nullptr;
+                const uint8_t* reach = im.brick_reach.empty()
+                                           ? nullptr
+                                           : &im.brick_reach[size_t(cells - im.brick_cells.data())];
+                march_cells(
+                    o, d, ba, bb, lo, hi,
+                    [&](const int* c) {
+                        return reach ? reach[Impl::in_brick(c[0], c[1], c[2])] : uint8_t(0);
+                    },
+                    [&](const int* c, float fa, float fb) {
+                        const size_t i = Impl::in_brick(c[0], c[1], c[2]);
+                        return take(cells[i], mins ? mins[i] : 0.0f, fa, fb);
+                    });
+                return go;
             });
-            return go;
-        });
     }
     if (go && pending.sigma_major > 0) visitor.visit(pending);
 }
 
 void VdbMedium::force_sparse_majorants(bool on) {
     g_force_sparse_majorants = on;
+}
+
+void VdbMedium::skip_empty_space(bool on) {
+    g_skip_empty_space = on;
+}
+
+void VdbMedium::dense_density(bool on) {
+    g_dense_density = on;
 }
 
 namespace {
@@ -758,18 +877,27 @@ float VdbMedium::sigma_t(const Vec3& p_now, float time) const {
         c.acc.emplace(impl_->grid->getConstUnsafeAccessor());
         c.serial = impl_->serial;
     }
-    // Trilinear interpolation (OpenVDB's BoxSampler, written out): when the eight voxels lie in
-    // one leaf node, as they do for most points, they are read from its buffer directly rather
-    // than by eight accessor lookups (a fifth of a dense plume's render time went there).
+    // Trilinear interpolation (OpenVDB's BoxSampler, written out): from the dense copy when the
+    // grid has one and the eight voxels lie in it; otherwise, when they lie in one leaf node, as
+    // they do for two thirds of the points, from its buffer directly rather than by eight
+    // accessor lookups (a fifth of a dense plume's render time went there).
     using Leaf = openvdb::FloatTree::LeafNodeType;
     const float fx = std::floor(q.x), fy = std::floor(q.y), fz = std::floor(q.z);
     const float tx = q.x - fx, ty = q.y - fy, tz = q.z - fz;
     const openvdb::Coord ijk{int(fx), int(fy), int(fz)};
     float v[8]; // v[dx * 4 + dy * 2 + dz]
-    const Leaf* leaf = c.acc->probeConstLeaf(ijk);
+    const Impl& im = *impl_;
+    const openvdb::Coord r = ijk - im.dense_lo; // unsigned compares: below 0 is above the box
+    const Leaf* leaf = nullptr;
     constexpr int kLast = int(Leaf::DIM) - 1;
-    if (leaf && (ijk.x() & kLast) < kLast && (ijk.y() & kLast) < kLast &&
-        (ijk.z() & kLast) < kLast) {
+    if (unsigned(r.x()) < im.dense_stencils[0] && unsigned(r.y()) < im.dense_stencils[1] &&
+        unsigned(r.z()) < im.dense_stencils[2]) {
+        const size_t sy = size_t(im.dense_dims[2]), sx = sy * size_t(im.dense_dims[1]);
+        const float* d = &im.dense[size_t(r.x()) * sx + size_t(r.y()) * sy + size_t(r.z())];
+        for (int i = 0; i < 8; ++i)
+            v[i] = d[size_t(i >> 2) * sx + size_t(i >> 1 & 1) * sy + (i & 1)];
+    } else if ((leaf = c.acc->probeConstLeaf(ijk)) && (ijk.x() & kLast) < kLast &&
+               (ijk.y() & kLast) < kLast && (ijk.z() & kLast) < kLast) {
         // A leaf's buffer is x-major: offset = x * DIM^2 + y * DIM + z.
         const float* d = leaf->buffer().data() + Leaf::coordToOffset(ijk);
         constexpr int sx = int(Leaf::DIM * Leaf::DIM), sy = int(Leaf::DIM);
@@ -842,7 +970,8 @@ size_t VdbMedium::memory_bytes() const {
            (impl_->cell_max.size() + impl_->brick_cells.size() + impl_->cell_min.size() +
             impl_->brick_min.size()) *
                sizeof(float) +
-           impl_->brick_index.size() * 32;
+           impl_->cell_reach.size() + impl_->brick_reach.size() +
+           impl_->dense.size() * sizeof(float) + impl_->brick_index.size() * 32;
 }
 
 } // namespace umbra

@@ -45,6 +45,12 @@ public:
     // Majorants in bricks where voxels are, whatever the bounding box (tests: the sparse store
     // against the dense one on the same grid). Takes effect for media loaded afterwards.
     static void force_sparse_majorants(bool on);
+    // Empty-space skipping in the majorant walk (on by default; off only to compare against).
+    // Takes effect for media loaded afterwards.
+    static void skip_empty_space(bool on);
+    // A dense copy of a small grid's values for lookups (on by default; off to compare against
+    // the tree). Takes effect for media loaded afterwards.
+    static void dense_density(bool on);
     // Statistics for tests and benchmarks.
     size_t active_voxels() const;
     float max_density() const;

@@ -121,6 +121,14 @@ MUTATIONS = [
      "    if (mode_ == LightSelection::All) return 1;\n", "    if (mode_ == LightSelection::All) return 0.5f;\n"),
     ("roulette-survivor-weight+5%", "Russian roulette's survivors weigh 5% too much", PT,
      "                beta /= 1 - q;\n", "                beta /= (1 - q) / 1.05f;\n"),
+    ("empty-skip-one-cell-too-far", "empty-space skipping leaves a cube one cell wider than is empty",
+     "core/media/vdb_medium.cpp",
+     "        if (const int r = int(reach(cell)) - 1; r > 0) {\n",
+     "        if (const int r = int(reach(cell)); r > 0) {\n"),
+    ("dense-density-stencil-shift", "the dense density copy reads its stencil one voxel off in z",
+     "core/media/vdb_medium.cpp",
+     "            v[i] = d[size_t(i >> 2) * sx + size_t(i >> 1 & 1) * sy + (i & 1)];\n",
+     "            v[i] = d[size_t(i >> 2) * sx + size_t(i >> 1 & 1) * sy + (i & 1) + 1];\n"),
 ]
 
 # The farm's tests (in-process coordinator and real processes on loopback).
