@@ -6,7 +6,10 @@
 // variant: its variance at equal spp, at equal time (variance x time), and its efficiency.
 //   umbra_bench_noise --scene S [--seeds K] [--spp N] [--resolution W] [--region x0,y0,x1,y1]
 //                     [--variant NAME='{json merge patch}']...
-// With no --variant, the scene as written is the only one.
+// With no --variant, the scene as written is the only one. A patch's "bench" object is not part
+// of the scene: it switches the VDB media's acceleration structures for that variant,
+// {"bench": {"skip_empty_space": false, "dense_density": false}} (both on by default), so
+// the code before them is measured in the same run.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +19,7 @@
 #include <vector>
 
 #include "core/io/frame_output.h"
+#include "core/media/vdb_medium.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"
 
@@ -30,6 +34,7 @@ struct Variant {
     std::vector<std::vector<float>> images; // per seed: RGB of the region, row-major
     std::vector<std::vector<float>> layers; // per seed: every layer's RGB over the region
     double seconds = 0;
+    bool skip_empty_space = true, dense_density = true;
 };
 
 } // namespace
@@ -79,12 +84,24 @@ int main(int argc, char** argv) {
             const auto r = original["render"].value("resolution", std::vector<int>{res, res});
             doc["render"]["resolution"] = {res, res * r[1] / std::max(1, r[0])};
         }
-        variants.push_back({name, doc.dump(), {}, {}, 0});
+        Variant v{name, "", {}, {}, 0};
+        if (doc.contains("bench")) {
+            const nlohmann::json b = doc["bench"];
+            v.skip_empty_space = b.value("skip_empty_space", true);
+            v.dense_density = b.value("dense_density", true);
+            doc.erase("bench");
+        }
+        v.text = doc.dump();
+        variants.push_back(std::move(v));
     }
     int width = 0, height = 0;
     for (int s = 0; s < seeds; ++s)
         for (Variant& v : variants) {
+            VdbMedium::skip_empty_space(v.skip_empty_space);
+            VdbMedium::dense_density(v.dense_density);
             auto scene = load_scene_from_string(v.text, scene_path, base_dir);
+            VdbMedium::skip_empty_space(true);
+            VdbMedium::dense_density(true);
             scene->settings.seed = uint64_t(1000 + s);
             width = scene->camera.width, height = scene->camera.height;
             if (x1 < 0) x0 = 0, y0 = 0, x1 = width, y1 = height;

@@ -35,10 +35,13 @@ EVENTS=(--variant "$NONE" --variant "$(ev auto)" --variant "$(ev light_first)" -
   --region 54,35,76,90 "${EVENTS[@]}"
 # A dense plume under sun and sky (density scale 300, albedo 0.9), variance inside the plume:
 # the default against the strategies before it ("before": one light chosen by power, the classic
-# Russian roulette, no minorants), and each of the three changes undone alone.
-BEFORE='{"render":{"light_selection":"power","rr_threshold":1,"control_extinction":"none"}}'
+# Russian roulette, no minorants, every majorant cell walked, density read from the tree), and
+# each of those changes undone alone.
+BEFORE='{"render":{"light_selection":"power","rr_threshold":1,"control_extinction":"none"},"bench":{"skip_empty_space":false,"dense_density":false}}'
 "$B" --scene "$ROOT/bench/scenes/plume-sun-sky.json" --seeds "$SEEDS" --spp 16 \
   --region 54,40,74,100 --variant "default={}" --variant "before=$BEFORE" \
   --variant 'power={"render":{"light_selection":"power"}}' \
   --variant 'classic roulette={"render":{"rr_threshold":1}}' \
-  --variant 'no minorants={"render":{"control_extinction":"none"}}'
+  --variant 'no minorants={"render":{"control_extinction":"none"}}' \
+  --variant 'walk every cell={"bench":{"skip_empty_space":false}}' \
+  --variant 'tree lookups={"bench":{"dense_density":false}}'

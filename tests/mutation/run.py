@@ -24,7 +24,7 @@ TESTS = ":".join([
     "ShadowLayers.*", "Kinds/Identity.*", "Kinds/IdentityCasterEvents.*", "ShadowControls.*", "ShadingNormals.*",
     "InvalidSamples.*", "ScatteredAov.*", "MeshBoundedMedium.*", "Furnace.*",
     "SingleScattering.*", "Transmittance.*", "*Bsdf*", "ChromaticMedia.*", "EmissiveMedia.*",
-    "AlphaCutouts.*", "AreaLight.*",
+    "AlphaCutouts.*", "AreaLight.*", "EmptySpace.*", "DenseDensity.*", "SparseMajorants.*",
 ])
 
 PT = "core/integrator/path_tracer.cpp"
