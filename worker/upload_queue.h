@@ -2,6 +2,7 @@
 // Sends finished tiles from a background thread so the worker renders its next tile while the
 // last one is encoded, streamed and spooled: the worker's cores do not wait on the coordinator.
 // At most one result waits or travels at a time, so memory stays at two tiles.
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -20,6 +21,10 @@ struct PendingResult {
     int64_t task_id = 0;
     TileResult tile;
     std::vector<uint32_t> disabled_layers; // the frame's bootstrap pass decided these
+    // An unreachable coordinator (restarting, say) is retried until then: the lease's end, as
+    // far as the worker knows (its last heartbeat renewed it), after which the task is queued
+    // again anyway.
+    std::chrono::steady_clock::time_point retry_until;
 };
 
 class UploadQueue {

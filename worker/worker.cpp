@@ -17,6 +17,7 @@
 #include "core/job/job_spec.h"
 #include "core/render/render_tile.h"
 #include "core/scene/scene_assets.h"
+#include "core/util/bounded_text.h"
 #include "core/util/log.h"
 #include "proto/wire/channel.h"
 #include "proto/wire/spec_convert.h"
@@ -29,6 +30,8 @@ namespace umbra::worker {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+// A lease shorter than this (or none given) still gets this long to upload its tile.
+constexpr double kMinUploadRetrySeconds = 8;
 
 uint64_t memory_bytes() {
     const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
@@ -362,6 +365,9 @@ private:
             result.lease_id = lease.lease_id();
             result.task_id = lease.task_id();
             result.disabled_layers = scene.shadow_layers.disabled_layers;
+            result.retry_until =
+                Clock::now() + std::chrono::milliseconds(int64_t(
+                                   1000 * std::max(lease.lease_seconds(), kMinUploadRetrySeconds)));
             // Sent in the background: the next lease and render start now.
             uploads_.push(std::move(result));
         } catch (const RenderCancelled&) {
@@ -407,16 +413,27 @@ private:
         workers_->FailTask(&ctx, req, &resp);
     }
 
-    // Runs on the upload queue's thread. A coordinator that is briefly unreachable is retried
-    // while the lease lasts; a refused result is reported as the task's failure.
+    // Runs on the upload queue's thread. An unreachable coordinator (restarting on its data, or
+    // across a network blip) is retried while the lease lasts, every 0.5 to 2 s (the channel
+    // reconnects at least every 2 s); a refused result is reported as the task's failure.
+    // Retrying no longer than the lease is enough: after it the task is queued again and the
+    // coordinator would refuse this result (a lease it no longer knows).
     void send_result(PendingResult& r) {
         const std::vector<uint8_t> bytes = encode_tile(r.tile);
         grpc::Status s;
         bool accepted = false;
-        for (int attempt = 0; attempt < 4; ++attempt) {
-            if (attempt) std::this_thread::sleep_for(std::chrono::milliseconds(500 << attempt));
+        double wait = 0.5;
+        for (bool said = false;; wait = std::min(2.0, 2 * wait)) {
             s = stream_result(r, bytes, &accepted);
             if (s.error_code() != grpc::StatusCode::UNAVAILABLE) break;
+            const auto next = Clock::now() + std::chrono::milliseconds(int64_t(1000 * wait));
+            if (next > r.retry_until) break;
+            if (!said)
+                log_info(strprintf("cannot upload task %lld (%s); retrying while its lease lasts",
+                                   (long long)r.task_id,
+                                   bound_text(s.error_message(), 256).c_str()));
+            said = true;
+            std::this_thread::sleep_until(next);
         }
         if (s.ok()) {
             // A retried upload whose first try had landed is "already done": not rendered twice.

@@ -11,6 +11,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "proto/wire/channel.h"
 #include "tests/farm_processes.h"
@@ -160,9 +161,11 @@ TEST(FarmReliability, AWorkerKilledMidTileLosesItsLeaseAndTheFrameIsStillBitIden
     expect_matches_local(f, args, "kill.####.exr", {"0001"});
 }
 
-TEST(FarmReliability, ACoordinatorKilledMidJobContinuesAndRendersNoFinishedTileAgain) {
+// Kills the coordinator mid-job, keeps it down for `down_seconds`, restarts it on the same data
+// and checks that the job finishes, bit-identical, with no finished tile rendered again.
+void kill_coordinator_mid_job(const std::string& name, double down_seconds) {
     Farm f;
-    f.dir = make_temp_dir("farm_kill_coordinator");
+    f.dir = make_temp_dir(name);
     const std::string listen = "127.0.0.1:" + std::to_string(free_port());
     f.target = listen;
     auto coordinator =
@@ -180,6 +183,7 @@ TEST(FarmReliability, ACoordinatorKilledMidJobContinuesAndRendersNoFinishedTileA
     EXPECT_LT(before.tasks_done(), before.tasks_total()) << "the job had finished already";
     EXPECT_GT(before.tasks_running(), 0) << "no lease was in flight at the kill";
     fs::remove(f.dir + "/port");
+    std::this_thread::sleep_for(std::chrono::milliseconds(int64_t(1000 * down_seconds)));
     coordinator =
         std::make_unique<Process>(f.coordinator_args(listen), f.dir + "/coordinator-2.log");
     ASSERT_FALSE(wait_for_file(f.dir + "/port", 20).empty());
@@ -201,6 +205,17 @@ TEST(FarmReliability, ACoordinatorKilledMidJobContinuesAndRendersNoFinishedTileA
         EXPECT_EQ(n, allowed) << "task " << task << " was started " << n << " times; see " << f.dir;
     }
     expect_matches_local(f, args, "restart.####.exr", {"0001", "0002"});
+}
+
+TEST(FarmReliability, ACoordinatorKilledMidJobContinuesAndRendersNoFinishedTileAgain) {
+    kill_coordinator_mid_job("farm_kill_coordinator", 0);
+}
+
+// Down for 12 s: the workers finish the tiles they hold meanwhile and keep their uploads until
+// the coordinator is back (they once gave up after 7 s; the task was then rendered again once
+// its lease ran out, 30 s later).
+TEST(FarmReliability, ACoordinatorDownForSecondsLosesNoTileFinishedMeanwhile) {
+    kill_coordinator_mid_job("farm_coordinator_down", 12);
 }
 
 // The time of the first line of a --log-json log whose message contains `part`, as Unix seconds.
