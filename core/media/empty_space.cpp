@@ -4,10 +4,9 @@
 
 namespace umbra {
 
-std::vector<uint8_t> chessboard_distance(const float* majorant, const int n[3]) {
+void chessboard_distance(const float* majorant, const int n[3], uint8_t* d) {
     const size_t nx = size_t(n[0]), ny = size_t(n[1]), nz = size_t(n[2]);
-    std::vector<uint8_t> d(nx * ny * nz);
-    for (size_t i = 0; i < d.size(); ++i) d[i] = majorant[i] > 0 ? 0 : uint8_t(kMaxEmptyReach);
+    for (size_t i = 0; i < nx * ny * nz; ++i) d[i] = majorant[i] > 0 ? 0 : uint8_t(kMaxEmptyReach);
     // One pass: each cell takes 1 + the least distance among its 13 neighbours that come before
     // it in the pass's order (dir = +1: lower z, or same z and lower y, or same row and lower x).
     auto pass = [&](int dir) {
@@ -38,7 +37,6 @@ std::vector<uint8_t> chessboard_distance(const float* majorant, const int n[3]) 
     };
     pass(+1);
     pass(-1);
-    return d;
 }
 
 } // namespace umbra

@@ -4,7 +4,6 @@
 // walking it cell by cell. A smoke plume's bounding box is mostly empty air (seven of ten cells
 // a shadow ray crossed in bench/scenes/plume-sun-sky.json held nothing).
 #include <cstdint>
-#include <vector>
 
 namespace umbra {
 
@@ -17,6 +16,7 @@ constexpr int kMaxEmptyReach = 64;
 // Cells outside the box count as empty: only a walk that stays inside the box may use it.
 // Two raster passes of the 26-neighbour chamfer with unit weights (Rosenfeld and Pfaltz), exact
 // for this metric.
-std::vector<uint8_t> chessboard_distance(const float* majorant, const int n[3]);
+// Written to out[0 .. n[0] n[1] n[2]).
+void chessboard_distance(const float* majorant, const int n[3], uint8_t* out);
 
 } // namespace umbra

@@ -540,15 +540,14 @@ void VdbMedium::Impl::build_dense() {
 void VdbMedium::Impl::build_reach() {
     if (!has_majorants()) return;
     if (!sparse) {
-        cell_reach = chessboard_distance(cell_max.data(), dims);
+        cell_reach.resize(cell_max.size());
+        chessboard_distance(cell_max.data(), dims, cell_reach.data());
         return;
     }
     brick_reach.resize(brick_cells.size());
     const int n[3] = {kBrick, kBrick, kBrick};
-    for (size_t b = 0; b < brick_cells.size(); b += kBrickCells) {
-        const std::vector<uint8_t> r = chessboard_distance(&brick_cells[b], n);
-        std::copy(r.begin(), r.end(), brick_reach.begin() + ptrdiff_t(b));
-    }
+    for (size_t b = 0; b < brick_cells.size(); b += kBrickCells)
+        chessboard_distance(&brick_cells[b], n, &brick_reach[b]);
 }
 
 VdbMedium::VdbMedium(const std::string& path, const std::string& grid_name, float density_scale,

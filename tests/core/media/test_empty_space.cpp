@@ -10,6 +10,7 @@
 #include "core/media/empty_space.h"
 #include "core/media/vdb_medium.h"
 #include "tests/test_support.h"
+#include "tests/vdb_test_grid.h"
 
 namespace umbra::test {
 namespace {
@@ -37,8 +38,8 @@ TEST(EmptySpace, ChessboardDistanceMatchesBruteForce) {
         for (float& m : maj)
             if (u() < b.fill) m = 1 + u();
         if (b.n[0] == 150) maj[0] = 1; // one far end only: distances up to 149, capped at 64
-        const std::vector<uint8_t> d = chessboard_distance(maj.data(), b.n);
-        ASSERT_EQ(d.size(), count);
+        std::vector<uint8_t> d(count, 255);
+        chessboard_distance(maj.data(), b.n, d.data());
         size_t i = 0;
         for (int z = 0; z < b.n[2]; ++z)
             for (int y = 0; y < b.n[1]; ++y)
@@ -56,20 +57,6 @@ TEST(EmptySpace, ChessboardDistanceMatchesBruteForce) {
                                                << " at " << x << "," << y << "," << z;
                 }
     }
-}
-
-std::string write_grid(const std::string& dir,
-                       const std::vector<std::pair<openvdb::Coord, float>>& v) {
-    openvdb::initialize();
-    auto grid = openvdb::FloatGrid::create(0.0f);
-    grid->setName("density");
-    auto acc = grid->getAccessor();
-    for (const auto& [c, x] : v) acc.setValue(c, x);
-    const std::string path = dir + "/holes.vdb";
-    openvdb::io::File f(path);
-    f.write({grid});
-    f.close();
-    return path;
 }
 
 // Every segment a walk meets, in order; one that continues the last (same bounds, a gap of a
@@ -101,7 +88,7 @@ TEST(EmptySpace, SkippingMeetsTheSameSegmentsAsWalkingEveryCell) {
                 if (a <= 100 || b <= 64 || (shell >= 140 && shell <= 170) || u() < 0.0005f)
                     v.push_back({{i, j, k}, 0.2f + u()});
             }
-    const std::string path = write_grid(make_temp_dir("holes"), v);
+    const std::string path = write_density_grid(make_temp_dir("holes") + "/holes.vdb", v);
     const Transform xf = Transform::scale(Vec3(0.05f));
     for (bool bricks : {false, true}) {
         VdbMedium::force_sparse_majorants(bricks);

@@ -8,23 +8,10 @@
 
 #include "core/media/vdb_medium.h"
 #include "tests/test_support.h"
+#include "tests/vdb_test_grid.h"
 
 namespace umbra::test {
 namespace {
-
-std::string write_grid(const std::string& dir, const std::string& name,
-                       const std::vector<std::pair<openvdb::Coord, float>>& voxels) {
-    openvdb::initialize();
-    auto grid = openvdb::FloatGrid::create(0.0f);
-    grid->setName("density");
-    auto acc = grid->getAccessor();
-    for (const auto& [c, v] : voxels) acc.setValue(c, v);
-    const std::string path = dir + "/" + name;
-    openvdb::io::File f(path);
-    f.write({grid});
-    f.close();
-    return path;
-}
 
 // Optical depth along a ray from the majorant segments: sum of majorant x length.
 struct Depth : MajorantVisitor {
@@ -41,7 +28,7 @@ struct Depth : MajorantVisitor {
 TEST(SparseMajorants, TwoVoxelsFarApartLoadSmallAndFastAndBothAreSeen) {
     const std::string dir = make_temp_dir("far_apart");
     const std::string path =
-        write_grid(dir, "far.vdb", {{{0, 0, 0}, 1.f}, {{40000, 40000, 40000}, 1.f}});
+        write_density_grid(dir + "/far.vdb", {{{0, 0, 0}, 1.f}, {{40000, 40000, 40000}, 1.f}});
     const auto start = std::chrono::steady_clock::now();
     const VdbMedium m(path, "density", 1.0f, Transform());
     const double seconds =
@@ -67,7 +54,7 @@ TEST(SparseMajorants, BricksBoundLikeTheDenseGridOnAnOrdinaryGrid) {
             for (int k = -16; k <= 16; ++k)
                 if (i * i + 2 * j * j + k * k <= 300)
                     v.push_back({{i, j, k}, 0.5f + 0.01f * float(i + j)});
-    const std::string path = write_grid(dir, "ball.vdb", v);
+    const std::string path = write_density_grid(dir + "/ball.vdb", v);
     const Transform xf = Transform::scale(Vec3(0.05f));
     const VdbMedium dense(path, "density", 3.0f, xf);
     VdbMedium::force_sparse_majorants(true);
