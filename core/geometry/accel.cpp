@@ -235,9 +235,13 @@ void Accel::add_curves(const CurveSet& curves, int object, int caster,
 void Accel::add_mesh(const TriangleMesh& mesh, int object, int caster,
                      const SurfaceCoverage* coverage, const Motion* motion) {
     RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
-    if (motion && !motion->moves()) motion = nullptr;
-    const size_t steps = motion ? motion->steps.size() : 1;
-    if (motion) rtcSetGeometryTimeStepCount(g, unsigned(steps));
+    // A deforming mesh carries all its motion in its step vertices (the loader folds its
+    // object's transforms in).
+    if ((motion && !motion->moves()) || mesh.deforms()) motion = nullptr;
+    const size_t steps = mesh.deforms() ? mesh.step_positions.size()
+                         : motion       ? motion->steps.size()
+                                        : 1;
+    if (steps > 1) rtcSetGeometryTimeStepCount(g, unsigned(steps));
     // Embree may read 16 bytes past the last vertex with SSE loads; Vec3 arrays from std::vector
     // are followed by allocator slack in practice, but copy into padded buffers to be safe.
     for (size_t k = 0; k < steps; ++k) {
@@ -245,8 +249,9 @@ void Accel::add_mesh(const TriangleMesh& mesh, int object, int caster,
             rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, unsigned(k), RTC_FORMAT_FLOAT3,
                                     3 * sizeof(float), mesh.positions.size()));
         for (size_t i = 0; i < mesh.positions.size(); ++i) {
-            const Vec3 p =
-                motion ? Motion::point(motion->steps[k], mesh.positions[i]) : mesh.positions[i];
+            const Vec3 p = mesh.deforms() ? mesh.step_positions[k][i]
+                           : motion       ? Motion::point(motion->steps[k], mesh.positions[i])
+                                          : mesh.positions[i];
             vb[3 * i] = p.x;
             vb[3 * i + 1] = p.y;
             vb[3 * i + 2] = p.z;
@@ -340,7 +345,13 @@ bool Accel::intersect(const Ray& ray, float tmin, float tmax, SurfaceHit* hit,
     hit->instance = g.instance;
     if (g.mesh || g.curves) {
         Vec3 n;
-        if (g.mesh) {
+        if (g.mesh && g.mesh->deforms()) {
+            // The triangle where it is at the ray's time.
+            const uint32_t* idx = &g.mesh->indices[3 * rh.hit.primID];
+            const Vec3 p0 = g.mesh->position_at(idx[0], ray.time);
+            n = cross(g.mesh->position_at(idx[1], ray.time) - p0,
+                      g.mesh->position_at(idx[2], ray.time) - p0);
+        } else if (g.mesh) {
             const uint32_t* idx = &g.mesh->indices[3 * rh.hit.primID];
             const Vec3& p0 = g.mesh->positions[idx[0]];
             n = cross(g.mesh->positions[idx[1]] - p0, g.mesh->positions[idx[2]] - p0);

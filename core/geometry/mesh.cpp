@@ -8,12 +8,28 @@
 #include <tiny_obj_loader.h>
 
 #include "core/geometry/ply_reader.h"
+#include "core/math/motion.h"
 
 namespace umbra {
 
 void TriangleMesh::transform(const Transform& t) {
     for (Vec3& p : positions) p = t.point(p);
     for (Vec3& n : normals) n = normalize(t.normal(n));
+}
+
+Vec3 TriangleMesh::position_at(uint32_t v, float u) const {
+    size_t i;
+    float f;
+    motion_segment(u, step_positions.size(), &i, &f);
+    return step_positions[i][v] * (1 - f) + step_positions[i + 1][v] * f;
+}
+
+Vec3 TriangleMesh::normal_at(uint32_t v, float u) const {
+    if (step_normals.empty()) return normals[v];
+    size_t i;
+    float f;
+    motion_segment(u, step_normals.size(), &i, &f);
+    return step_normals[i][v] * (1 - f) + step_normals[i + 1][v] * f;
 }
 
 float TriangleMesh::triangle_area(size_t tri) const {

@@ -16,6 +16,16 @@ struct TriangleMesh {
     // Texture coordinates per triangle corner (3 per triangle, so seams need no split
     // vertices), optional. v grows upwards, as in Blender and OpenGL.
     std::vector<Vec2> uvs;
+    // Deformation within the shutter (a `motion_files` mesh): the vertices, and the normals
+    // when the mesh has them, at each motion step in world space, with the topology above.
+    // Between two steps every vertex moves linearly, as Embree interpolates its time steps, so
+    // what rays meet, what is shaded and what light sampling picks agree exactly. Empty: the
+    // mesh does not deform (it may still move rigidly by its object's Motion).
+    std::vector<std::vector<Vec3>> step_positions, step_normals;
+    bool deforms() const { return !step_positions.empty(); }
+    // Vertex v (and its normal, not unit) at shutter position u.
+    Vec3 position_at(uint32_t v, float u) const;
+    Vec3 normal_at(uint32_t v, float u) const;
     size_t triangle_count() const { return indices.size() / 3; }
     bool has_uvs() const { return !uvs.empty(); }
     // Sets `uvs` from one coordinate per vertex.

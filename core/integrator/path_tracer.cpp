@@ -551,7 +551,7 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                             const Vec3 p = ray.at(hit.t);
                             const Rgb le = area_light_emission(light, hit.ng, -ray.d);
                             const float w = emission_weight(
-                                area_light_pdf(light, prev_p, p, hit.ng, hit.primitive) *
+                                area_light_pdf(light, prev_p, p, hit.ng, hit.primitive, ray.time) *
                                 scene_.light_sampler.pmf(prev_p, obj.area_light));
                             add_emission(beta * le * (w * transmittance), obj.area_light);
                             emission_taken = true;
@@ -688,9 +688,9 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                     const Light& light = scene_.lights[obj.area_light];
                     const Rgb le = area_light_emission(light, n, wo_world);
                     if (!is_black(le)) {
-                        const float w =
-                            emission_weight(area_light_pdf(light, prev_p, p, n, hit.primitive) *
-                                            scene_.light_sampler.pmf(prev_p, obj.area_light));
+                        const float w = emission_weight(
+                            area_light_pdf(light, prev_p, p, n, hit.primitive, ray.time) *
+                            scene_.light_sampler.pmf(prev_p, obj.area_light));
                         add_emission(beta * le * w, obj.area_light);
                     }
                 }
@@ -711,6 +711,12 @@ PathResult PathTracer::trace(Ray ray, Sampler& sampler, RenderStats& stats,
                     const float w0 = 1 - hit.u - hit.v;
                     Vec3 n0 = obj.mesh->normals[idx[0]], n1 = obj.mesh->normals[idx[1]],
                          n2 = obj.mesh->normals[idx[2]];
+                    if (obj.mesh->deforms()) {
+                        // Where the deforming mesh is at the path's time.
+                        n0 = normalize(obj.mesh->normal_at(idx[0], ray.time));
+                        n1 = normalize(obj.mesh->normal_at(idx[1], ray.time));
+                        n2 = normalize(obj.mesh->normal_at(idx[2], ray.time));
+                    }
                     if (hit.instance >= 0) {
                         // Each corner's normal placed as a mesh written out would have it, then
                         // interpolated: instances shade as the same objects written out.

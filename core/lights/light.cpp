@@ -51,6 +51,29 @@ bool by_solid_angle(const Light& light, const Vec3& p, const Vec3& a, const Vec3
     return *omega >= kMinSphericalTriangle && *omega <= kMaxSphericalTriangle;
 }
 
+// Triangle `tri` of an area light where it is at shutter position `time`.
+void triangle_at(const Light& light, size_t tri, float time, Vec3 v[3]) {
+    const uint32_t* idx = &light.mesh->indices[3 * tri];
+    if (light.mesh->deforms()) {
+        for (int k = 0; k < 3; ++k) v[k] = light.mesh->position_at(idx[k], time);
+        return;
+    }
+    for (int k = 0; k < 3; ++k) v[k] = light.mesh->positions[idx[k]];
+    if (light.motion && light.motion->moves()) {
+        // Interpolating the map and then placing the vertex is interpolating the placed
+        // vertices (the map is affine in its entries): where Embree has the triangle.
+        const Mat4 m = light.motion->at(time);
+        for (int k = 0; k < 3; ++k) v[k] = Motion::point(m, v[k]);
+    }
+}
+
+// The density by area of a point on triangle `tri` of a moving emitter at `time`: the
+// triangle's pick by its area at the frame, over its area at `time`.
+float moving_area_density(const Light& light, size_t tri, const Vec3 v[3]) {
+    const float area = 0.5f * length(cross(v[1] - v[0], v[2] - v[0]));
+    return area > 0 ? light.triangles.pmf(tri) / area : 0.0f;
+}
+
 } // namespace
 
 void prepare_area_light(Light& light) {
@@ -128,9 +151,9 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, f
         const float x = light.triangles.sample_continuous(u.x, nullptr, &tri);
         const float reused =
             std::clamp(x * float(light.triangles.size()) - float(tri), 0.0f, 0x1.fffffep-1f);
-        const uint32_t* idx = &light.mesh->indices[3 * tri];
-        const Vec3 &a = light.mesh->positions[idx[0]], &bb = light.mesh->positions[idx[1]],
-                   &c = light.mesh->positions[idx[2]];
+        Vec3 v[3];
+        triangle_at(light, tri, time, v);
+        const Vec3 &a = v[0], &bb = v[1], &c = v[2];
         const Vec3 n = normalize(cross(bb - a, c - a));
         Vec3 q;
         float pdf = 0;
@@ -159,8 +182,15 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, f
         const float cos_l = std::fabs(dot(n, out->wi));
         if (cos_l <= 0) return false;
         out->li = area_light_emission(light, n, -out->wi);
-        // By area, the density is the same whichever triangle: d^2 / (cos A).
-        out->pdf = pdf > 0 ? pdf : d2 / (cos_l * light.area);
+        // By area, the density is the same whichever triangle, d^2 / (cos A), for an emitter
+        // that stands still; a moving one's triangles change their areas with time.
+        if (pdf > 0)
+            out->pdf = pdf;
+        else if (light.moves())
+            out->pdf = moving_area_density(light, tri, v) * d2 / cos_l;
+        else
+            out->pdf = d2 / (cos_l * light.area);
+        if (!(out->pdf > 0)) return false;
         return !is_black(out->li);
     }
     case LightType::ConstantEnvironment:
@@ -186,18 +216,21 @@ bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, f
 }
 
 float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n,
-                     int triangle) {
-    if (triangle >= 0 && size_t(triangle) < light.triangles.size()) {
-        const uint32_t* idx = &light.mesh->indices[3 * size_t(triangle)];
+                     int triangle, float time) {
+    const bool known = triangle >= 0 && size_t(triangle) < light.triangles.size();
+    Vec3 v[3];
+    if (known) {
+        triangle_at(light, size_t(triangle), time, v);
         double omega;
-        if (by_solid_angle(light, p, light.mesh->positions[idx[0]], light.mesh->positions[idx[1]],
-                           light.mesh->positions[idx[2]], &omega))
+        if (by_solid_angle(light, p, v[0], v[1], v[2], &omega))
             return float(double(light.triangles.pmf(size_t(triangle))) / omega);
     }
     const Vec3 d = hit - p;
     const float d2 = dot(d, d);
     const float cos_l = std::fabs(dot(n, d)) / std::sqrt(d2);
     if (cos_l <= 0) return 0;
+    if (light.moves())
+        return known ? moving_area_density(light, size_t(triangle), v) * d2 / cos_l : 0;
     return d2 / (cos_l * light.area);
 }
 

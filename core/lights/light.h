@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/geometry/mesh.h"
+#include "core/math/motion.h"
 #include "core/sampling/distribution.h"
 
 namespace umbra {
@@ -43,6 +44,11 @@ struct Light {
     Rgb emission{0.0f};
     bool two_sided = false;
     bool solid_angle_sampling = true;
+    // A moving emitter (its object's rigid motion, or a deforming mesh's step vertices): the
+    // triangle is picked by its area at the frame, and the point on it where the triangle is at
+    // the path's time, with that time's density (area_light_pdf at the same time). Null: still.
+    const Motion* motion = nullptr;
+    bool moves() const { return (motion && motion->moves()) || (mesh && mesh->deforms()); }
     // Motion within the shutter (point, spot, directional): position and direction at each
     // motion step, interpolated linearly (directions renormalised). Empty: still.
     std::vector<Vec3> motion_position, motion_direction;
@@ -70,9 +76,9 @@ struct LightSample {
 // nothing.
 bool sample_light(const Light& light, const Vec3& p, Vec2 u, LightSample* out, float time = 0);
 // Solid-angle density with which sample_light picks the point `hit` with normal `n` on triangle
-// `triangle` of an area light, seen from p.
+// `triangle` of an area light, seen from p, at shutter position `time`.
 float area_light_pdf(const Light& light, const Vec3& p, const Vec3& hit, const Vec3& n,
-                     int triangle);
+                     int triangle, float time = 0);
 // Emitted radiance of an area light toward w (unit, pointing away from the light's surface).
 Rgb area_light_emission(const Light& light, const Vec3& n, const Vec3& w);
 // Environment radiance arriving along -dir, i.e. seen when looking in direction dir.

@@ -30,7 +30,14 @@ namespace {
 Bounds3 light_bounds(const Light& light) {
     Bounds3 b;
     if (light.type == LightType::Area) {
+        // A moving emitter's bounds hold it at every motion step (its importance is an
+        // estimate: any positive value keeps the estimator unbiased).
         for (const Vec3& q : light.mesh->positions) b.extend(q);
+        for (const std::vector<Vec3>& step : light.mesh->step_positions)
+            for (const Vec3& q : step) b.extend(q);
+        if (light.motion && light.motion->moves())
+            for (const Mat4& m : light.motion->steps)
+                for (const Vec3& q : light.mesh->positions) b.extend(Motion::point(m, q));
     } else {
         b.extend(light.position);
         for (const Vec3& q : light.motion_position) b.extend(q);

@@ -59,7 +59,7 @@ void Scene::finalize() {
     coverages.clear();
     for (size_t i = 0; i < objects.size(); ++i) {
         SceneObject& o = objects[i];
-        if (o.kind != ObjectKind::Surface) continue;
+        if (o.kind != ObjectKind::Surface || o.hidden) continue;
         const SurfaceCoverage* coverage = nullptr;
         if (needs_coverage(*this, int(i))) {
             coverages.push_back(std::make_unique<MaterialCoverage>(*this, int(i)));
@@ -88,6 +88,7 @@ void Scene::finalize() {
             l.mesh = o.mesh.get();
             l.emission = m.emission;
             l.two_sided = m.two_sided;
+            l.motion = &o.motion; // objects are not moved once the scene is finalized
             prepare_area_light(l);
             o.area_light = int(lights.size());
             lights.push_back(std::move(l));

@@ -97,6 +97,9 @@ struct SceneObject {
     bool visible_to_camera = true;
     // Motion within the shutter (core/math/motion.h): surfaces and media alike.
     Motion motion;
+    // Hidden on this frame (`visible`: false): no geometry, medium or light; a caster's layers
+    // stay in the layout, black.
+    bool hidden = false;
 };
 
 struct Scene {

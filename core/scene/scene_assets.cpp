@@ -40,48 +40,54 @@ std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int fir
     const fs::path base = fs::path(scene_path).parent_path();
     std::vector<SceneAsset> out;
     std::set<std::string> seen;
+    // One file name as the scene writes it (a `#` pattern: one per frame of the range).
+    auto add = [&](const nlohmann::json& value, const std::string& p) {
+        const JsonNode n(value, p, shown);
+        const std::string pattern = value.get<std::string>();
+        const bool per_frame = has_frame_pattern(pattern);
+        for (int f = per_frame ? first : 0; f <= (per_frame ? last : 0); ++f) {
+            const std::string name =
+                fs::path(per_frame ? expand_frame_pattern(pattern, f) : pattern)
+                    .lexically_normal()
+                    .string();
+            if (portable && fs::path(name).is_absolute())
+                n.fail("'" + name +
+                       "' is an absolute path (a farm job ships files named "
+                       "relative to the scene; use a shared filesystem for "
+                       "absolute ones)");
+            if (available) {
+                const std::string job_name = job_asset_name(display_name, name);
+                if (const std::string problem = asset_name_problem(job_name); !problem.empty())
+                    n.fail("'" + name + "': " + problem);
+                if (!seen.insert(job_name).second) continue;
+                const auto found = available->find(job_name);
+                if (found == available->end())
+                    n.fail("asset '" + job_name + "' was not submitted with the job" +
+                           (per_frame ? " (frame " + std::to_string(f) + ")" : ""));
+                out.push_back({job_name, found->second, p});
+                continue;
+            }
+            if (!seen.insert(name).second) continue;
+            const fs::path full =
+                fs::path(name).is_absolute() ? fs::path(name) : (base / name).lexically_normal();
+            if (!fs::is_regular_file(full))
+                n.fail("file not found: " + full.string() +
+                       (per_frame ? " (frame " + std::to_string(f) + ")" : ""));
+            out.push_back({name, full.string(), p});
+        }
+    };
     std::function<void(const nlohmann::json&, const std::string&)> walk =
         [&](const nlohmann::json& j, const std::string& path) {
             if (j.is_object()) {
                 for (auto it = j.begin(); it != j.end(); ++it) {
                     const std::string p = path.empty() ? it.key() : path + "." + it.key();
                     if ((it.key() == "file" || it.key() == "texture") && it.value().is_string()) {
-                        const JsonNode n(it.value(), p, shown);
-                        const std::string pattern = it.value().get<std::string>();
-                        const bool per_frame = has_frame_pattern(pattern);
-                        for (int f = per_frame ? first : 0; f <= (per_frame ? last : 0); ++f) {
-                            const std::string name =
-                                fs::path(per_frame ? expand_frame_pattern(pattern, f) : pattern)
-                                    .lexically_normal()
-                                    .string();
-                            if (portable && fs::path(name).is_absolute())
-                                n.fail("'" + name +
-                                       "' is an absolute path (a farm job ships files named "
-                                       "relative to the scene; use a shared filesystem for "
-                                       "absolute ones)");
-                            if (available) {
-                                const std::string job_name = job_asset_name(display_name, name);
-                                if (const std::string problem = asset_name_problem(job_name);
-                                    !problem.empty())
-                                    n.fail("'" + name + "': " + problem);
-                                if (!seen.insert(job_name).second) continue;
-                                const auto found = available->find(job_name);
-                                if (found == available->end())
-                                    n.fail("asset '" + job_name +
-                                           "' was not submitted with the job" +
-                                           (per_frame ? " (frame " + std::to_string(f) + ")" : ""));
-                                out.push_back({job_name, found->second, p});
-                                continue;
-                            }
-                            if (!seen.insert(name).second) continue;
-                            const fs::path full = fs::path(name).is_absolute()
-                                                      ? fs::path(name)
-                                                      : (base / name).lexically_normal();
-                            if (!fs::is_regular_file(full))
-                                n.fail("file not found: " + full.string() +
-                                       (per_frame ? " (frame " + std::to_string(f) + ")" : ""));
-                            out.push_back({name, full.string(), p});
-                        }
+                        add(it.value(), p);
+                    } else if (it.key() == "motion_files" && it.value().is_array()) {
+                        // A deforming mesh's files, one per motion step.
+                        for (size_t i = 0; i < it.value().size(); ++i)
+                            if (it.value()[i].is_string())
+                                add(it.value()[i], p + "[" + std::to_string(i) + "]");
                     } else {
                         walk(it.value(), p);
                     }

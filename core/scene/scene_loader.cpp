@@ -102,6 +102,10 @@ private:
     std::map<std::string, int> texture_index_; // resolved path -> Scene::textures
     void read_object(const JsonNode& n);
     std::vector<Transform> read_instances(const JsonNode& n);
+    // A mesh's `motion_files`, one per motion step, placed by the object's transform at each
+    // step: the mesh's step vertices (TriangleMesh::step_positions).
+    void read_deformation(const JsonNode& files, const std::vector<Transform>& steps,
+                          TriangleMesh& mesh);
     // VDB media already loaded, by file and settings: objects that use the same grids with the
     // same settings share one copy (docs/scene-format.md, "Instances"), placed by the
     // object's transform relative to the one it was built with.
@@ -584,15 +588,65 @@ std::vector<Transform> Loader::read_instances(const JsonNode& n) {
     return out;
 }
 
+void Loader::read_deformation(const JsonNode& files, const std::vector<Transform>& steps,
+                              TriangleMesh& mesh) {
+    files.expect_array();
+    if (files.size() != steps.size())
+        files.fail("expected one mesh file per motion step (render.motion_steps is " +
+                   std::to_string(steps.size()) + "), got " + std::to_string(files.size()));
+    for (size_t k = 0; k < steps.size(); ++k) {
+        const JsonNode f = files[k];
+        const std::string path = resolve(f);
+        TriangleMesh step;
+        try {
+            step = load_mesh_file(path, asset_name(f));
+        } catch (const std::runtime_error& e) {
+            f.fail(e.what());
+        } catch (const std::bad_alloc&) {
+            f.fail(path + ": " + kOutOfMemory);
+        }
+        // Embree interpolates vertices between time steps: every step must be the same mesh.
+        if (step.positions.size() != mesh.positions.size() || step.indices != mesh.indices ||
+            step.normals.size() != mesh.normals.size())
+            f.fail("a deformation step must have the topology of 'file' (" +
+                   std::to_string(mesh.positions.size()) + " vertices, " +
+                   std::to_string(mesh.triangle_count()) + " triangles" +
+                   (mesh.normals.empty() ? "" : ", normals") + "); this one has " +
+                   std::to_string(step.positions.size()) + " vertices, " +
+                   std::to_string(step.triangle_count()) + " triangles" +
+                   (step.normals.empty() ? "" : ", normals") +
+                   (step.positions.size() == mesh.positions.size() &&
+                            step.triangle_count() == mesh.triangle_count()
+                        ? " joined differently"
+                        : ""));
+        step.transform(steps[k]);
+        mesh.step_positions.push_back(std::move(step.positions));
+        if (!step.normals.empty()) mesh.step_normals.push_back(std::move(step.normals));
+    }
+}
+
 void Loader::read_object(const JsonNode& n) {
-    n.allow({"name", "shape", "material", "medium", "transform", "visible_to_camera", "instances"});
+    n.allow({"name", "shape", "material", "medium", "transform", "visible_to_camera", "instances",
+             "visible"});
     SceneObject o;
     o.visible_to_camera = n.boolean_or("visible_to_camera", true);
     o.name = n.at("name").string();
     claim_name(n.at("name"), o.name);
+    if (!n.boolean_or("visible", true)) {
+        // Hidden on this frame (a keyframed `visible`, Blender's keyed render visibility): it
+        // keeps its name, so the casters and catchers that list it stay valid and its layers
+        // are black, but nothing of it is read, placed or lit.
+        if (n.has("shape") == n.has("medium"))
+            n.fail("an object has exactly one of 'shape' or 'medium'");
+        o.hidden = true;
+        o.kind = n.has("medium") ? ObjectKind::Medium : ObjectKind::Surface;
+        scene_->objects.push_back(std::move(o));
+        ++object_index_;
+        return;
+    }
     const Transform xf = n.has("transform") ? read_transform(n.at("transform")) : Transform();
+    std::vector<Transform> steps; // the transform at each motion step (shutter open)
     if (!step_docs_.empty()) {
-        std::vector<Transform> steps;
         for (size_t k = 0; k < step_docs_.size(); ++k) {
             const JsonNode sn = at_step(k, "objects", object_index_);
             steps.push_back(sn.has("transform") ? read_transform(sn.at("transform")) : Transform());
@@ -624,7 +678,7 @@ void Loader::read_object(const JsonNode& n) {
             sh->allow({"type"});
             o.mesh = std::make_unique<TriangleMesh>(type == "quad" ? make_quad() : make_box());
         } else if (type == "mesh") {
-            sh->allow({"type", "file"});
+            sh->allow({"type", "file", "motion_files"});
             const std::string file = resolve(sh->at("file"));
             try {
                 o.mesh = std::make_unique<TriangleMesh>(
@@ -634,6 +688,10 @@ void Loader::read_object(const JsonNode& n) {
                 sh->at("file").fail(e.what());
             } catch (const std::bad_alloc&) {
                 sh->at("file").fail(file + ": " + kOutOfMemory);
+            }
+            if (auto mf = sh->get("motion_files"); mf && !steps.empty() && !options_.layout_only) {
+                read_deformation(*mf, steps, *o.mesh);
+                o.motion = Motion(); // the step vertices hold the object's motion too
             }
         } else if (type == "curves") {
             sh->allow({"type", "file", "style"});
@@ -681,6 +739,8 @@ void Loader::read_object(const JsonNode& n) {
         }
         if (o.instanced()) {
             if (o.is_sphere) sh->at("type").fail("a sphere cannot be instanced; instance a mesh");
+            if (o.mesh && o.mesh->deforms())
+                sh->at("motion_files").fail("an instanced mesh cannot deform (not supported)");
             if (!is_black(scene_->materials[size_t(o.material)].emission))
                 n.at("material")
                     .fail("an instanced object cannot be emissive (its light would be sampled "
@@ -689,11 +749,6 @@ void Loader::read_object(const JsonNode& n) {
                 n.at("transform")
                     .fail("an instanced surface cannot move within the shutter (not supported)");
         }
-        if (o.motion.moves() && !is_black(scene_->materials[o.material].emission))
-            // Light sampling would need the emitter's area and triangles at every time.
-            n.at("transform")
-                .fail("an emissive object cannot move within the shutter (its light is sampled "
-                      "where it stands); keep its transform still over render.shutter");
         if (o.mesh) o.mesh->transform(xf);
         const auto& tex = scene_->material_textures[size_t(o.material)];
         if (o.mesh && !o.mesh->has_uvs() && !tex.empty() && !options_.layout_only)
@@ -830,13 +885,13 @@ void Loader::read_light(const JsonNode& n) {
     l.name = n.string_or("name", type + std::to_string(scene_->lights.size()));
     claim_name(n.has("name") ? n.at("name") : n, l.name);
     if (type == "point") {
-        n.allow({"name", "type", "position", "intensity"});
+        n.allow({"name", "visible", "type", "position", "intensity"});
         l.type = LightType::Point;
         l.position = n.at("position").vec3();
         l.intensity = n.at("intensity").color(0, 1e12);
     } else if (type == "spot") {
-        n.allow({"name", "type", "position", "target", "intensity", "cone_angle", "falloff_angle",
-                 "blender_blend"});
+        n.allow({"name", "visible", "type", "position", "target", "intensity", "cone_angle",
+                 "falloff_angle", "blender_blend"});
         l.type = LightType::Spot;
         l.position = n.at("position").vec3();
         const Vec3 target = n.at("target").vec3();
@@ -854,7 +909,7 @@ void Loader::read_light(const JsonNode& n) {
             l.blender_smooth = (1 - l.cos_outer) * float(b->number(0, 1));
         }
     } else if (type == "directional") {
-        n.allow({"name", "type", "direction", "irradiance", "angle"});
+        n.allow({"name", "visible", "type", "direction", "irradiance", "angle"});
         l.type = LightType::Directional;
         l.tan_half_angle = std::tan(float(n.number_or("angle", 0, 0, 90)) * 0.5f * kPi / 180);
         const Vec3 d = n.at("direction").vec3();
@@ -862,7 +917,7 @@ void Loader::read_light(const JsonNode& n) {
         l.direction = normalize(d);
         l.intensity = n.at("irradiance").color(0, 1e12);
     } else if (type == "environment") {
-        n.allow({"name", "type", "radiance", "file", "scale", "transform"});
+        n.allow({"name", "visible", "type", "radiance", "file", "scale", "transform"});
         if (scene_->environment >= 0) n.fail("only one environment light is allowed");
         if (n.has("file")) {
             if (n.has("radiance")) n.fail("give radiance (constant) or file (image), not both");
@@ -901,6 +956,12 @@ void Loader::read_light(const JsonNode& n) {
         n.at("type").fail("unknown light type '" + type +
                           "'; allowed: point, spot, directional, environment (area lights are "
                           "objects with an emission material)");
+    }
+    if (!n.boolean_or("visible", true)) {
+        // Hidden on this frame: the light stays in the list (split_by_light's layers are named
+        // by it) but emits nothing.
+        l.intensity = Rgb(0.0f);
+        l.radiance = Rgb(0.0f);
     }
     if (!step_docs_.empty() && l.is_delta()) {
         // Placement at each motion step; a light that stays put keeps no motion.
@@ -1015,6 +1076,7 @@ void Loader::apply_edits() {
     for (const std::string& name : edits_.black) {
         const int index = find(name, "--black");
         SceneObject& o = scene_->objects[size_t(index)];
+        if (o.hidden) continue; // nothing of it is on this frame
         if (o.kind == ObjectKind::Surface) {
             // Purely absorbing: no reflection, no emission; it still occludes, with its own
             // coverage (alpha and alpha texture), so a cut-out stays cut out.

@@ -24,6 +24,9 @@ json lerp_json(const json& a, const json& b, double t, const std::string& file,
         if (t == 1) return b;
         return x + (y - x) * t;
     }
+    if (a.is_boolean() && b.is_boolean())
+        // Visibility and switches are held: a keyframe's value lasts until the next one's frame.
+        return t < 1 ? a : b;
     if (a.type() != b.type())
         fail(file, path,
              "keyframe values differ in structure (" + json_type_name(a) + " vs " +
@@ -67,13 +70,14 @@ json resolve_at(const json& j, double frame, const std::string& file, const std:
         const std::string kpath = path.empty() ? "keyframes" : path + ".keyframes";
         if (!keys.is_array() || keys.empty())
             fail(file, kpath, "expected a non-empty array of {\"frame\": F, \"value\": V}");
-        std::vector<std::pair<int, const json*>> ks;
+        // Frames may fall between frames: an exporter writes motion at sub-frame times.
+        std::vector<std::pair<double, const json*>> ks;
         for (size_t i = 0; i < keys.size(); ++i) {
             const std::string p = kpath + "[" + std::to_string(i) + "]";
             const JsonNode k(keys[i], p, file);
             k.expect_object();
             k.allow({"frame", "value"});
-            const int f = k.at("frame").integer(-1000000, 1000000);
+            const double f = k.at("frame").number(-1000000, 1000000);
             if (!ks.empty() && f <= ks.back().first)
                 k.at("frame").fail("keyframes must be in increasing frame order");
             const json& v = keys[i].at("value");
@@ -102,7 +106,7 @@ json resolve_at(const json& j, double frame, const std::string& file, const std:
         if (frame >= ks.back().first) return *ks.back().second;
         size_t i = 0;
         while (ks[i + 1].first < frame) ++i;
-        const double t = double(frame - ks[i].first) / double(ks[i + 1].first - ks[i].first);
+        const double t = (frame - ks[i].first) / (ks[i + 1].first - ks[i].first);
         return lerp_json(*ks[i].second, *ks[i + 1].second, t, file, kpath);
     }
     if (j.is_object()) {

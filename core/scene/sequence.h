@@ -25,7 +25,8 @@ FrameRange read_frame_range(const nlohmann::json& doc, const std::string& file);
 // Returns `doc` with every keyframed value {"keyframes": [{"frame": F, "value": V}, ...]}
 // replaced by its value at `frame` (which may fall between frames: motion blur asks for the
 // values at its motion steps): linear interpolation of every number between the two
-// surrounding keyframes, held constant before the first and after the last. Keyframe values must
+// surrounding keyframes, held constant before the first and after the last; booleans hold a
+// keyframe's value until the next keyframe's frame. Keyframe frames may be fractional. Keyframe values must
 // have the same structure (keys, array lengths, strings); a SceneError names the JSON path of a
 // mismatch.
 nlohmann::json resolve_keyframes(const nlohmann::json& doc, double frame, const std::string& file);

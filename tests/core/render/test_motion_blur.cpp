@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <functional>
 #include <openvdb/openvdb.h>
 
 #include "core/scene/scene_loader.h"
@@ -223,25 +225,27 @@ std::string blob_scene(const std::string& vdb, Blur blur, float s, bool light_mo
     })";
 }
 
+// A scene for the comparison below: blurred over the shutter [0, 0.5] (`blurred`), or the instant
+// at sub-frame time s, rendered with `seed` at `spp`.
+using SceneAt = std::function<std::string(bool blurred, float s, int seed, int spp)>;
+
 // A blur over the shutter [0, 0.5] is the average of instants over it: the blurred render
 // against the mean of 16 sub-frame instants (midpoints), each side with K independent seeds so
 // that the noise of their difference is measured, not assumed; in 4 x 4 blocks of the red
 // channel of the main image and of the shadow layer (the scene is grey). Returns the ratio of
 // the summed squared mean differences to their summed variance (near 1 without bias), and the
 // same ratio for the instant at the shutter's opening (a test that can see the motion).
-std::pair<double, double> blur_against_subframes(const std::string& vdb, Blur blur) {
+std::pair<double, double> blur_against_subframes(const SceneAt& scene_at) {
     const std::string dir = make_temp_dir("blur_subframes");
-    const bool light = blur == Blur::Light;
     constexpr int kSub = 16, kSpp = 256, kSeeds = 4;
     std::vector<Image> blurred, subframes;
     for (int seed = 11; seed < 11 + kSeeds; ++seed) {
-        blurred.push_back(
-            render_image(*scene_from_json(blob_scene(vdb, blur, 0, light, seed, kSpp), dir)));
+        blurred.push_back(render_image(*scene_from_json(scene_at(true, 0, seed, kSpp), dir)));
         Image sum;
         for (int i = 0; i < kSub; ++i) {
             const float s = 0.5f * (float(i) + 0.5f) / kSub;
-            Image one = render_image(*scene_from_json(
-                blob_scene(vdb, Blur::Instant, s, light, seed * 100 + i, kSpp / kSub), dir));
+            Image one = render_image(
+                *scene_from_json(scene_at(false, s, seed * 100 + i, kSpp / kSub), dir));
             if (sum.data.empty())
                 sum = one;
             else
@@ -250,12 +254,16 @@ std::pair<double, double> blur_against_subframes(const std::string& vdb, Blur bl
         for (float& f : sum.data) f /= kSub;
         subframes.push_back(sum);
     }
-    const Image opening = render_image(
-        *scene_from_json(blob_scene(vdb, Blur::Instant, 0, light, 99, kSpp * kSeeds), dir));
+    const Image opening =
+        render_image(*scene_from_json(scene_at(false, 0, 99, kSpp * kSeeds), dir));
     const int w = blurred[0].width, h = blurred[0].height, nc = blurred[0].channels();
     std::vector<int> channels = {0};
-    for (int c = 0; c < nc; ++c)
-        if (blurred[0].channel_names[c] == "shadow_blob.R") channels.push_back(c);
+    for (int c = 0; c < nc; ++c) {
+        const std::string& name = blurred[0].channel_names[size_t(c)];
+        if (name.rfind("shadow_", 0) == 0 && name.size() > 2 &&
+            name.substr(name.size() - 2) == ".R")
+            channels.push_back(c);
+    }
     EXPECT_EQ(channels.size(), 2u);
     double d2 = 0, var = 0, opening_d2 = 0;
     for (int c : channels)
@@ -280,6 +288,13 @@ std::pair<double, double> blur_against_subframes(const std::string& vdb, Blur bl
                 opening_d2 += od * od;
             }
     return {d2 / var, opening_d2 / var};
+}
+
+std::pair<double, double> blur_against_subframes(const std::string& vdb, Blur blur) {
+    const bool light = blur == Blur::Light;
+    return blur_against_subframes([&](bool blurred, float s, int seed, int spp) {
+        return blob_scene(vdb, blurred ? blur : Blur::Instant, s, light, seed, spp);
+    });
 }
 
 // Unbiased, the ratio is near 1: measured for the velocity blur over eight sets of seeds, 0.53
@@ -309,7 +324,173 @@ TEST(MotionBlur, AMovingPointLightEqualsTheAverageOfSubFrameRenders) {
     EXPECT_GT(opening, 50.0);
 }
 
-TEST(MotionBlur, BadShuttersAndMovingEmittersAreRefusedWithTheirPath) {
+// A lamp (an emissive quad facing down) over a floor and a ball, the caster. Over the shutter
+// [0, 0.5] of frame 1 it slides along x and grows: it is 0.25 wide at frame 1 and 0.75 at
+// frame 2, so its triangles' areas change with time and light sampling must use the area at the
+// path's time. It is hidden from the camera, as Blender's lights are: 16 instants of a sharp bright
+// quad seen directly would be a staircase beside its continuous blur. It moves by a keyframed
+// transform, or by one mesh file per motion step
+// (`deform`: a deforming emitter, its object standing still); an instant places it at s.
+enum class LampMotion { Transform, Deform };
+
+// The lamp's transform at sub-frame time s (frames after frame 1), as a transform step list.
+std::string lamp_transform(float s) {
+    const float half = 0.125f + 0.25f * s, x = -0.8f + 2.4f * s;
+    return R"([{"scale": [)" + std::to_string(half) + ", " + std::to_string(half) +
+           R"(, 1]}, {"rotate": {"axis": [1, 0, 0], "angle": 90}}, {"translate": [)" +
+           std::to_string(x) + R"(, 1.4, 0.2]}])";
+}
+
+// The lamp as an OBJ in world space at sub-frame time s (the quad above, placed).
+std::string write_lamp_obj(const std::string& dir, const std::string& name, float s) {
+    const float half = 0.125f + 0.25f * s, x = -0.8f + 2.4f * s;
+    std::ofstream f(dir + "/" + name);
+    // The unit quad's corners scaled, turned +90 degrees about x (+z to -y: facing down).
+    for (auto [u, v] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}})
+        f << "v " << x + half * float(u) << " 1.4 " << 0.2f + half * float(v) << "\n";
+    f << "f 1 2 3\nf 1 3 4\n";
+    return dir + "/" + name;
+}
+
+std::string lamp_scene(const std::string& dir, bool blurred, LampMotion motion, float s, int seed,
+                       int spp) {
+    std::string lamp;
+    if (!blurred) {
+        lamp = R"("shape": {"type": "quad"}, "transform": )" + lamp_transform(s);
+    } else if (motion == LampMotion::Transform) {
+        lamp = R"("shape": {"type": "quad"}, "transform": {"keyframes": [{"frame": 1, "value": )" +
+               lamp_transform(0) + R"(}, {"frame": 2, "value": )" + lamp_transform(1) + "}]}";
+    } else {
+        // Three motion steps over [0, 0.5]: at 0, 0.25 and 0.5 frames.
+        const std::string f0 = write_lamp_obj(dir, "lamp0.obj", 0),
+                          f1 = write_lamp_obj(dir, "lamp1.obj", 0.25f),
+                          f2 = write_lamp_obj(dir, "lamp2.obj", 0.5f);
+        lamp = R"("shape": {"type": "mesh", "file": ")" + f0 + R"(", "motion_files": [")" + f0 +
+               R"(", ")" + f1 + R"(", ")" + f2 + R"("]})";
+    }
+    return R"({
+      "render": {"resolution": [40, 24], "spp": )" +
+           std::to_string(spp) + R"(, "max_depth": 3, "seed": )" + std::to_string(seed) +
+           (blurred ? R"(, "shutter": [0, 0.5], "motion_steps": 3)" : "") + R"(},
+      "camera": {"eye": [0, 1.2, 3.4], "target": [0, 0.4, 0], "fov": 40},
+      "objects": [
+        {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": [0.7, 0.7, 0.7]},
+         "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
+        {"name": "ball", "shape": {"type": "sphere", "radius": 0.3, "center": [0, 0.3, 0]},
+         "material": {"type": "diffuse", "albedo": [0.6, 0.6, 0.6]}},
+        {"name": "lamp", )" +
+           lamp + R"(, "material": {"type": "emission", "radiance": [30, 30, 30]},
+         "visible_to_camera": false}],
+      "lights": [{"type": "environment", "radiance": [0.05, 0.05, 0.05]}],
+      "shadow_layers": {"casters": ["ball"]}
+    })";
+}
+
+// A moving, growing area light: light sampling picks the point where the lamp is at the path's
+// time with that time's density, and BSDF-sampled hits on it are weighted with the same
+// density, so the blur equals the average of instants. With the frame's area instead, the
+// lamp's direct light would be off by the ratio of its areas (up to 4x at the shutter's close).
+TEST(MotionBlur, AMovingAndGrowingAreaLightEqualsTheAverageOfSubFrameRenders) {
+    const std::string dir = make_temp_dir("area_light_blur");
+    const auto [ratio, opening] = blur_against_subframes([&](bool b, float s, int seed, int spp) {
+        return lamp_scene(dir, b, LampMotion::Transform, s, seed, spp);
+    });
+    EXPECT_LT(ratio, 2.0);
+    EXPECT_GT(opening, 50.0);
+}
+
+// The same motion given as one mesh per motion step (a deforming mesh, render.motion_steps 3):
+// the step vertices are interpolated as Embree interpolates them, for rays and for light
+// sampling alike.
+TEST(MotionBlur, ADeformingEmitterEqualsTheAverageOfSubFrameRenders) {
+    const std::string dir = make_temp_dir("deform_blur");
+    const auto [ratio, opening] = blur_against_subframes([&](bool b, float s, int seed, int spp) {
+        return lamp_scene(dir, b, LampMotion::Deform, s, seed, spp);
+    });
+    EXPECT_LT(ratio, 2.0);
+    EXPECT_GT(opening, 50.0);
+}
+
+// A mesh's deformation steps must each be the same mesh; the count must be the motion steps'.
+TEST(MotionBlur, DeformationStepsOfAnotherTopologyOrCountAreRefused) {
+    const std::string dir = make_temp_dir("deform_errors");
+    write_lamp_obj(dir, "a.obj", 0);
+    {
+        std::ofstream f(dir + "/tri.obj");
+        f << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    }
+    auto error_of = [&](const std::string& files) {
+        try {
+            scene_from_json(
+                R"({"render": {"resolution": [8, 8], "shutter": [0, 0.5], "motion_steps": 3},
+              "camera": {"eye": [0, 0, 5], "target": [0, 0, 0]},
+              "objects": [{"name": "m", "shape": {"type": "mesh", "file": "a.obj", "motion_files": )" +
+                    files + R"(}, "material": {"type": "diffuse", "albedo": [0.5, 0.5, 0.5]}}],
+              "lights": [{"type": "point", "position": [0, 3, 3], "intensity": [1, 1, 1]}]})",
+                dir);
+        } catch (const SceneError& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    EXPECT_EQ(error_of(R"(["a.obj", "a.obj", "a.obj"])"), "");
+    EXPECT_NE(error_of(R"(["a.obj", "a.obj"])")
+                  .find("objects[0].shape.motion_files: expected one mesh file per motion step "
+                        "(render.motion_steps is 3), got 2"),
+              std::string::npos)
+        << error_of(R"(["a.obj", "a.obj"])");
+    EXPECT_NE(error_of(R"(["a.obj", "tri.obj", "a.obj"])")
+                  .find("objects[0].shape.motion_files[1]: a deformation step must have the "
+                        "topology of 'file' (4 vertices, 2 triangles); this one has 3 vertices, "
+                        "1 triangles"),
+              std::string::npos)
+        << error_of(R"(["a.obj", "tri.obj", "a.obj"])");
+}
+
+// An object whose `visible` is keyed off is absent on those frames: the frame renders as the
+// scene without it, its caster's layer stays in the file, black, and booleans hold between
+// keyframes (a fractional keyframe frame included).
+TEST(MotionBlur, AnObjectHiddenOnAFrameIsAbsentAndItsLayerBlack) {
+    auto scene = [](const std::string& ball_extra) {
+        return R"({"render": {"resolution": [24, 16], "spp": 8, "seed": 3, "frames": [1, 4]},
+          "camera": {"eye": [0, 1, 4], "target": [0, 0.3, 0]},
+          "objects": [
+            {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": [0.7, 0.7, 0.7]},
+             "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
+            {"name": "ball", "shape": {"type": "sphere", "radius": 0.4, "center": [0, 0.4, 0]},
+             "material": {"type": "diffuse", "albedo": [0.8, 0.2, 0.1]})" +
+               ball_extra + R"(}],
+          "lights": [{"type": "point", "position": [1, 2, 1], "intensity": [8, 8, 8]},
+                     {"name": "fill", "type": "point", "position": [-1, 2, 1], "intensity": [3, 3, 3],
+                      "visible": {"keyframes": [{"frame": 1, "value": true}, {"frame": 2.5, "value": false}]}}],
+          "shadow_layers": {"casters": ["ball"]}
+        })";
+    };
+    const std::string keyed =
+        R"(, "visible": {"keyframes": [{"frame": 1, "value": true}, {"frame": 2, "value": false},
+                                       {"frame": 3, "value": true}]})";
+    auto render_frame = [&](const std::string& extra, int frame) {
+        LoadOptions lo;
+        lo.frame = frame;
+        return render_image(*load_scene_from_string(scene(extra), "hidden.json", ".", {}, lo));
+    };
+    const Image shown = render_frame(keyed, 1), hidden = render_frame(keyed, 2),
+                again = render_frame(keyed, 4);
+    const Image always = render_frame("", 1), never = render_frame(R"(, "visible": false)", 2);
+    EXPECT_TRUE(shown.data == always.data) << "frame 1: the ball is there";
+    EXPECT_TRUE(again.data == render_frame("", 4).data) << "frame 4: back (held from frame 3)";
+    ASSERT_EQ(hidden.channel_names, shown.channel_names) << "the layer stays in the layout";
+    EXPECT_TRUE(hidden.data == never.data);
+    EXPECT_FALSE(hidden.data == shown.data);
+    double layer = 0;
+    for (size_t c = 0; c < hidden.channel_names.size(); ++c)
+        if (hidden.channel_names[c].rfind("shadow_ball", 0) == 0)
+            for (int y = 0; y < hidden.height; ++y)
+                for (int x = 0; x < hidden.width; ++x) layer += std::fabs(hidden.at(x, y, int(c)));
+    EXPECT_EQ(layer, 0.0) << "a hidden caster casts nothing";
+}
+
+TEST(MotionBlur, BadShuttersAreRefusedWithTheirPath) {
     auto error_of = [](const std::string& render, const std::string& extra_object) {
         try {
             scene_from_json(R"({"render": {"resolution": [8, 8])" + render + R"(},
@@ -334,9 +515,7 @@ TEST(MotionBlur, BadShuttersAndMovingEmittersAreRefusedWithTheirPath) {
         "material": {"type": "emission", "radiance": [1, 1, 1]},
         "transform": {"keyframes": [{"frame": 1, "value": {"translate": [0, 0, 0]}},
                                     {"frame": 2, "value": {"translate": [1, 0, 0]}}]}})";
-    EXPECT_NE(error_of(R"(, "shutter": [0, 0.5])", emitter)
-                  .find("objects[1].transform: an emissive object cannot move"),
-              std::string::npos);
+    EXPECT_EQ(error_of(R"(, "shutter": [0, 0.5])", emitter), "") << "emitters may move";
     EXPECT_EQ(error_of("", emitter), "") << "a closed shutter: the emitter is where frame 1 has it";
 }
 
