@@ -1,16 +1,21 @@
-"""Blender scene -> Umbra scene JSON and an assets folder.
+"""Blender scene -> Umbra scene JSON and an assets folder, for every frame of a shot.
 
 The one place where Blender's conventions become Umbra's:
   * axes: Blender is Z-up, Umbra Y-up; a point (x, y, z) becomes (x, z, -y) (`to_umbra`), once,
     here, for every position, direction and transform written;
   * units: light powers are converted so that Umbra matches Cycles' brightness (factors below,
-    each from Cycles 3.4's light code, and checked by tests/blender/test_cycles_match.py);
-  * the camera's sensor fit becomes Umbra's vertical field of view.
+    each from Cycles 3.4's light code, and checked by tests/blender/test_blender_round_trip.cpp);
+  * the camera's sensor fit becomes Umbra's vertical field of view;
+  * time: the scene is evaluated as Blender renders it (a render depsgraph: render visibility,
+    render modifier levels) at every frame of the range and, with motion blur, at every motion
+    step of each frame's shutter as Cycles 3.4 places them; what changes becomes keyframes
+    (animation.py), deforming meshes per-frame files (meshes.py).
 
 Anything that cannot be exported is reported as one warning line per object naming what was
 skipped; nothing is dropped silently.
 """
 
+import hashlib
 import math
 import os
 import shutil
@@ -18,11 +23,14 @@ import shutil
 import bpy
 import mathutils
 
+from . import animation, meshes
+
 CASTERS_COLLECTION = "Umbra Casters"
 CATCHERS_COLLECTION = "Umbra Catchers"
 
 # Blender Z-up -> Umbra Y-up: x stays, Blender's up (z) becomes y, Blender's forward (y) is -z.
 AXES = mathutils.Matrix(((1, 0, 0, 0), (0, 0, 1, 0), (0, -1, 0, 0), (0, 0, 0, 1)))
+AXES_INV = AXES.inverted()
 
 
 def to_umbra(v):
@@ -34,28 +42,62 @@ def matrix_to_umbra(m):
     """A Blender object-to-world matrix as an Umbra object-to-world matrix (Umbra's axes on both
     sides: the object's local axes are converted too, so local geometry written in Umbra's axes
     lands where Blender shows it)."""
-    return AXES @ m @ AXES.inverted()
+    return AXES @ m @ AXES_INV
 
 
 def rows(m):
     return [[round(m[r][c], 9) for c in range(4)] for r in range(4)]
 
 
+def flat_matrix(m):
+    """A Blender matrix as the scene format's row-major 16 numbers, in Umbra's axes."""
+    u = matrix_to_umbra(m)
+    return [round(u[r][c], 9) for r in range(4) for c in range(4)]
+
+
+def frame_digits(pattern_width, frame):
+    """The digits a `#` run of that width becomes (core/scene/sequence.cpp)."""
+    return ("-%0*d" % (pattern_width, -frame)) if frame < 0 else ("%0*d" % (pattern_width, frame))
+
+
+def sanitized(name):
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name) or "object"
+
+
 class Exporter:
-    def __init__(self, scene, depsgraph, out_json, frames=None):
+    def __init__(self, scene, out_json, frames=None):
         self.scene = scene
-        self.depsgraph = depsgraph
         self.out_json = os.path.abspath(out_json)
         self.out_dir = os.path.dirname(self.out_json)
         self.assets = os.path.join(self.out_dir, "assets")
-        self.frames = frames
+        r = scene.render
+        if frames is None:
+            frames = (scene.frame_start, scene.frame_end)
+        self.first, self.last = int(frames[0]), int(frames[1])
+        if self.last < self.first:
+            raise RuntimeError("frames %d-%d: the last frame is before the first"
+                               % (self.first, self.last))
+        self.step = max(1, int(scene.frame_step))
+        self.frame_list = list(range(self.first, self.last + 1, self.step))
+        self.fps = r.fps / r.fps_base
+        self.engine = r.engine  # the artist's (the export renders with its own)
+        self.shutter = animation.shutter(scene)
         self.warnings = []
-        self.materials = {}
-        self.objects = []
-        self.lights = []
+        self.materials = {}  # name -> dict, this frame's
         self.copied = {}
         self.written = set()  # absolute paths of the files this export wrote
-        self.names = set()
+        self.names = {}  # entity key -> Umbra name (stable over the shot)
+        self.taken = set()
+        self.tracks = animation.Tracks()  # (entity key, field) -> samples over time
+        self.objects = {}  # entity key -> {"name", "order"}: the scene's objects
+        self.lights = {}  # entity key -> order: the scene's lights
+        self.frame_meshes = {}  # entity key -> (object, MeshData, slot) of the frame in hand
+        self.volume_files = {}  # object name -> file pattern (or None: skipped)
+        self.source_of = {}  # Umbra object name -> Blender object name (roles)
+        self.light_objects = set()  # Umbra object names that are Blender lights
+        self.present = {}  # entity key -> the frames it is on
+        self.frame = self.first
+        self.time = float(self.first)
 
     # ---- messages -------------------------------------------------------------------------
     def warn(self, obj_name, what):
@@ -63,14 +105,20 @@ class Exporter:
         if line not in self.warnings:
             self.warnings.append(line)
 
-    def unique(self, name):
-        base = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name) or "object"
-        n, i = base, 1
-        while n in self.names:
+    def name_for(self, key, base):
+        """The Umbra name of an entity, the same on every frame."""
+        if key in self.names:
+            return self.names[key]
+        n, i = sanitized(base), 1
+        while n in self.taken:
             i += 1
-            n = "%s.%d" % (base, i)
-        self.names.add(n)
+            n = "%s.%d" % (sanitized(base), i)
+        self.taken.add(n)
+        self.names[key] = n
         return n
+
+    def unique(self, name):
+        return self.name_for(("file", name, len(self.names)), name)
 
     # ---- assets ---------------------------------------------------------------------------
     def asset(self, path, folder=None):
@@ -113,14 +161,19 @@ class Exporter:
                 return self.asset(path)
             self.warn(owner, "image '%s' not found at %s; skipped" % (image.name, path))
             return None
+        key = ("image", image.original.name if image.original else image.name)
+        if key in self.saved:
+            return self.saved[key]
         os.makedirs(self.assets, exist_ok=True)
-        dest = os.path.join(self.assets, self.unique(image.name) + ".png")
+        dest = os.path.join(self.assets, self.name_for(key, image.name) + ".png")
         try:
             image.save_render(dest, scene=self.scene)
         except RuntimeError as e:
             self.warn(owner, "image '%s' could not be saved (%s); skipped" % (image.name, e))
+            self.saved[key] = None
             return None
-        return os.path.relpath(dest, self.out_dir).replace(os.sep, "/")
+        self.saved[key] = os.path.relpath(dest, self.out_dir).replace(os.sep, "/")
+        return self.saved[key]
 
     # ---- materials ------------------------------------------------------------------------
     def texture_input(self, socket, owner, colour):
@@ -183,7 +236,7 @@ class Exporter:
                 self.materials[key] = {"type": "diffuse", "albedo": 0.8}
             return key
         key = self.unique_material_name(material)
-        if key in self.materials:
+        if key in self.materials:  # exported already on this frame
             return key
         node = self.surface_node(material)
         m = None
@@ -244,178 +297,39 @@ class Exporter:
         return key
 
     def unique_material_name(self, material):
-        return "mat_" + "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in material.name)
-
-    # ---- meshes ---------------------------------------------------------------------------
-    def write_obj(self, name, mesh, matrix, tris):
-        """Writes the triangles `tris` of an evaluated mesh as OBJ in world space (Umbra axes)."""
-        os.makedirs(self.assets, exist_ok=True)
-        path = os.path.join(self.assets, name + ".obj")
-        normal_m = matrix.to_3x3().inverted_safe().transposed()
-        uv = mesh.uv_layers.active.data if mesh.uv_layers.active else None
-        loops = mesh.loops
-        with open(path, "w") as f:
-            f.write("# exported by the Umbra add-on from Blender %s\n" % bpy.app.version_string)
-            vi = {}
-            for t in tris:
-                for li, v in zip(t.loops, t.vertices):
-                    if v not in vi:
-                        vi[v] = len(vi) + 1
-                        p = matrix @ mesh.vertices[v].co
-                        f.write("v %.7g %.7g %.7g\n" % tuple(to_umbra(p)))
-            for t in tris:
-                for li in t.loops:
-                    n = (normal_m @ loops[li].normal).normalized()
-                    f.write("vn %.6g %.6g %.6g\n" % tuple(to_umbra(n)))
-                    if uv is not None:
-                        f.write("vt %.7g %.7g\n" % tuple(uv[li].uv))
-            k = 0
-            for t in tris:
-                corners = []
-                for v in t.vertices:
-                    k += 1
-                    corners.append("%d/%s/%d" % (vi[v], str(k) if uv is not None else "", k))
-                f.write("f %s\n" % " ".join(corners))
-        return os.path.relpath(path, self.out_dir).replace(os.sep, "/")
-
-    def mesh_object(self, obj, matrix):
-        try:
-            mesh = obj.to_mesh()
-        except RuntimeError:
-            mesh = None
-        if mesh is None or len(mesh.polygons) == 0:
-            self.warn(obj.name, "%s object without a mesh result; skipped" % obj.type)
-            if mesh is not None:
-                obj.to_mesh_clear()
-            return
-        if hasattr(mesh, "calc_normals_split"):
-            mesh.calc_normals_split()
-        mesh.calc_loop_triangles()
-        by_material = {}
-        for t in mesh.loop_triangles:
-            by_material.setdefault(t.material_index, []).append(t)
-        for index, tris in sorted(by_material.items()):
-            material = None
-            if index < len(obj.material_slots):
-                material = obj.material_slots[index].material
-            mname = self.material(material, obj.name)
-            name = self.unique(obj.name if len(by_material) == 1 else "%s.%s" % (obj.name, mname))
-            f = self.write_obj(name, mesh, matrix, tris)
-            self.objects.append({"name": name, "shape": {"type": "mesh", "file": f},
-                                 "material": mname, "_source": obj.name})
-        obj.to_mesh_clear()
-
-    # ---- lights ---------------------------------------------------------------------------
-    def light(self, obj, matrix):
-        light = obj.data
-        c = light.color
-        name = self.unique(obj.name)
-        pos = to_umbra(matrix.to_translation())
-        axis = (matrix.to_3x3() @ mathutils.Vector((0, 0, -1))).normalized()
-        if light.type in ("POINT", "SPOT"):
-            # Cycles 3.4: radiance P C / (4 pi * pi r^2) over a disk of radius r facing the
-            # shading point, i.e. intensity P C / (4 pi) whatever r.
-            k = light.energy / (4 * math.pi)
-            entry = {"name": name, "position": pos, "intensity": [c[0] * k, c[1] * k, c[2] * k]}
-            if light.shadow_soft_size > 0:
-                self.warn(obj.name, "light radius %.3g exported as a point (sharp shadows)"
-                          % light.shadow_soft_size)
-            if light.type == "POINT":
-                entry["type"] = "point"
-            else:
-                entry["type"] = "spot"
-                entry["target"] = [pos[i] + v for i, v in enumerate(to_umbra(axis))]
-                # Blender's spot: cone of full angle spot_size, blend as Cycles 3.4 computes it.
-                entry["cone_angle"] = round(math.degrees(light.spot_size) / 2, 6)
-                entry["blender_blend"] = round(light.spot_blend, 6)
-            self.lights.append(entry)
-        elif light.type == "SUN":
-            entry = {"name": name, "type": "directional", "direction": to_umbra(axis),
-                     "irradiance": [c[0] * light.energy, c[1] * light.energy, c[2] * light.energy]}
-            if light.angle > 0:
-                entry["angle"] = round(math.degrees(light.angle), 6)
-            self.lights.append(entry)
-        elif light.type == "AREA":
-            # A one-sided emitter facing the light's -Z, of radiance P C / (4 A) (Cycles 3.4), A
-            # its world-space area (the object's scale counts).
-            sx = light.size
-            sy = light.size_y if light.shape in ("RECTANGLE", "ELLIPSE") else light.size
-            ax = matrix.to_3x3() @ mathutils.Vector((sx, 0, 0))
-            ay = matrix.to_3x3() @ mathutils.Vector((0, sy, 0))
-            area = ax.length * ay.length * (math.pi / 4 if light.shape in ("DISK", "ELLIPSE") else 1)
-            if area <= 0:
-                self.warn(obj.name, "area light of zero size; skipped")
-                return
-            k = light.energy / (4 * area)
-            if light.spread < math.pi - 1e-4:
-                self.warn(obj.name, "area light spread %.1f deg exported as 180"
-                          % math.degrees(light.spread))
-            f = self.write_area_mesh(name, matrix, sx, sy, light.shape in ("DISK", "ELLIPSE"))
-            mname = "light_" + name
-            self.materials[mname] = {"type": "emission",
-                                     "radiance": [c[0] * k, c[1] * k, c[2] * k]}
-            # Cycles' lights are invisible to camera rays.
-            self.objects.append({"name": name, "shape": {"type": "mesh", "file": f},
-                                 "material": mname, "visible_to_camera": False,
-                                 "_source": obj.name, "_light": True})
-        else:
-            self.warn(obj.name, "light type %s is not supported; skipped" % light.type)
-
-    def write_area_mesh(self, name, matrix, sx, sy, round_shape):
-        """The light's emitting shape in world space, wound to face the light's -Z."""
-        os.makedirs(self.assets, exist_ok=True)
-        path = os.path.join(self.assets, name + ".obj")
-        if round_shape:
-            n = 48
-            pts = [(0.5 * sx * math.cos(2 * math.pi * i / n), 0.5 * sy * math.sin(2 * math.pi * i / n))
-                   for i in range(n)]
-        else:
-            pts = [(-sx / 2, -sy / 2), (sx / 2, -sy / 2), (sx / 2, sy / 2), (-sx / 2, sy / 2)]
-        with open(path, "w") as f:
-            f.write("v %.7g %.7g %.7g\n" % tuple(to_umbra(matrix @ mathutils.Vector((0, 0, 0)))))
-            for x, y in pts:
-                f.write("v %.7g %.7g %.7g\n" % tuple(to_umbra(matrix @ mathutils.Vector((x, y, 0)))))
-            m = len(pts)
-            # Counter-clockwise seen from -Z (local): the front faces down the light's axis.
-            for i in range(m):
-                a, b = i + 2, (i + 1) % m + 2
-                f.write("f 1 %d %d\n" % (b, a))
-        return os.path.relpath(path, self.out_dir).replace(os.sep, "/")
+        return "mat_" + "".join(ch if ch.isalnum() or ch in "-_" else "_"
+                                for ch in material.original.name)
 
     # ---- world ----------------------------------------------------------------------------
-    def world(self):
-        world = self.scene.world
+    def world(self, world):
+        """The world on this frame as an environment light entry, or None."""
         if world is None:
-            return
+            return None
         if not world.use_nodes or world.node_tree is None:
             c = world.color
-            self.lights.append({"name": "world", "type": "environment", "radiance": [c[0], c[1], c[2]]})
-            return
+            return {"name": "world", "type": "environment", "radiance": [c[0], c[1], c[2]]}
         out = None
         for n in world.node_tree.nodes:
             if n.type == "OUTPUT_WORLD" and (n.is_active_output or out is None):
                 out = n
         if out is None or not out.inputs["Surface"].is_linked:
-            return
+            return None
         bg = out.inputs["Surface"].links[0].from_node
         if bg.type != "BACKGROUND":
             self.warn("World", "surface node %s is not supported; no environment" % bg.bl_idname)
-            return
+            return None
         strength = bg.inputs["Strength"].default_value
         col = bg.inputs["Color"]
         if not col.is_linked:
             c = col.default_value
-            if strength * max(c[0], c[1], c[2]) > 0:
-                self.lights.append({"name": "world", "type": "environment",
-                                    "radiance": [c[0] * strength, c[1] * strength, c[2] * strength]})
-            return
+            return {"name": "world", "type": "environment",
+                    "radiance": [c[0] * strength, c[1] * strength, c[2] * strength]}
         env = col.links[0].from_node
         if env.type != "TEX_ENVIRONMENT" or env.image is None:
             self.warn("World", "colour driven by %s; exported as its unlinked value" % env.bl_idname)
             c = col.default_value
-            self.lights.append({"name": "world", "type": "environment",
-                                "radiance": [c[0] * strength, c[1] * strength, c[2] * strength]})
-            return
+            return {"name": "world", "type": "environment",
+                    "radiance": [c[0] * strength, c[1] * strength, c[2] * strength]}
         if env.projection != "EQUIRECTANGULAR":
             self.warn("World", "environment projection %s is not supported; exported as "
                       "equirectangular" % env.projection)
@@ -431,20 +345,22 @@ class Exporter:
                 self.warn("World", "environment vector from %s ignored" % mapping.bl_idname)
         f = self.environment_exr(env.image)
         if f is None:
-            return
+            return None
         # Blender's equirectangular image centre looks along +X (Z-up) and Umbra's along +Z
         # (Y-up): a quarter turn about Umbra's +Y, then the mapping's turn about Blender's +Z
         # (Umbra's +Y). The sign: Mapping rotates the lookup vector, the inverse of the image.
-        self.lights.append({"name": "world", "type": "environment", "file": f,
-                            "scale": strength,
-                            "transform": {"rotate": {"axis": [0, 1, 0], "angle": 90 + rotation}}})
+        return {"name": "world", "type": "environment", "file": f, "scale": strength,
+                "transform": {"rotate": {"axis": [0, 1, 0], "angle": 90 + rotation}}}
 
     def environment_exr(self, image):
         path = bpy.path.abspath(image.filepath, library=image.library) if image.filepath else ""
         if path.lower().endswith(".exr") and os.path.isfile(path) and not image.packed_file:
             return self.asset(path)
+        key = ("environment", image.original.name if image.original else image.name)
+        if key in self.saved:
+            return self.saved[key]
         os.makedirs(self.assets, exist_ok=True)
-        dest = os.path.join(self.assets, self.unique(image.name) + ".exr")
+        dest = os.path.join(self.assets, self.name_for(key, image.name) + ".exr")
         s = self.scene.render.image_settings
         old = (s.file_format, s.color_depth)
         try:
@@ -453,23 +369,272 @@ class Exporter:
             image.save_render(dest, scene=self.scene)
         except RuntimeError as e:
             self.warn("World", "environment image '%s' could not be converted (%s)" % (image.name, e))
+            self.saved[key] = None
             return None
         finally:
             s.file_format, s.color_depth = old
-        return os.path.relpath(dest, self.out_dir).replace(os.sep, "/")
+        self.saved[key] = os.path.relpath(dest, self.out_dir).replace(os.sep, "/")
+        return self.saved[key]
+
+    # ---- files that may change per frame -----------------------------------------------
+    def series(self, key, name, ext):
+        s = self.file_series.get(key)
+        if s is None:
+            s = self.file_series[key] = FileSeries(name, ext, self.store)
+        return s
+
+    # ---- meshes ---------------------------------------------------------------------------
+    def mesh_data(self, obj):
+        """The evaluated mesh of `obj`, extracted again only when Blender re-evaluated its
+        geometry since the last extraction (depsgraph updates)."""
+        name = obj.original.name
+        if name not in self.dirty and name in self.last_data:
+            return self.last_data[name]
+        data = meshes.extract(obj)
+        self.dirty.discard(name)
+        self.last_data[name] = data
+        return data
+
+    def mesh_object(self, obj, matrix):
+        name = obj.original.name
+        data = self.mesh_data(obj)
+        if data is None:
+            self.warn(name, "%s object without a mesh result; skipped" % obj.type)
+            return
+        if abs(matrix.determinant()) < 1e-18:
+            self.warn(name, "scaled to zero on frame %d; hidden there" % self.frame)
+            return
+        slots = sorted(data.slots)
+        for slot in slots:
+            material = obj.material_slots[slot].material if slot < len(obj.material_slots) else None
+            mname = self.material(material, name)
+            key = ("mesh", name, slot)
+            label = name if len(slots) == 1 else "%s.%s" % (name, mname)
+            uname = self.name_for(key, label)
+            self.source_of[uname] = name
+            self.frame_meshes[key] = (obj, data, slot)
+            self.series(key, uname, "ply").put(self.frame, data.digest(slot),
+                                              meshes.writer(data, slot))
+            self.object_on_frame(key, uname, {"material": mname}, matrix,
+                                 blurs=animation.object_motion_steps(obj.original) > 0)
+
+    def object_on_frame(self, key, uname, fields, matrix, blurs=True, grid=False):
+        """Records an object present on this frame: its fields (held per frame) and its
+        transform (sampled at the motion steps too when it blurs). `matrix` is the world
+        matrix of what the object's file holds; a grid's file is in Blender's axes (`grid`),
+        a mesh's in Umbra's."""
+        self.present.setdefault(key, set()).add(self.frame)
+        if key not in self.objects:
+            self.objects[key] = {"name": uname, "order": len(self.objects)}
+        for k, v in fields.items():
+            self.tracks.record((key, k), self.frame, v)
+        if grid:
+            self.grid_keys.add(key)
+        self.tracks.record((key, "transform"), self.frame, {"matrix": self.flat(key, matrix)})
+        if not blurs:
+            self.held.add(key)
+
+    def flat(self, key, m):
+        if key in self.grid_keys:
+            u = AXES @ m
+            return [round(u[r][c], 9) for r in range(4) for c in range(4)]
+        return flat_matrix(m)
+
+    def step_motion(self, depsgraph, k, t):
+        """Motion step k (time t) of the frame in hand: what blurs moves (transforms, the
+        camera, deforming meshes); the rest keeps the frame's value (held)."""
+        for inst in depsgraph.object_instances:
+            if inst.is_instance:
+                continue
+            obj = inst.object
+            name = obj.original.name
+            m = inst.matrix_world
+            for key in self.keys_of.get(name, ()):
+                if key[0] == "inst" or key in self.held or key not in self.objects:
+                    continue
+                if self.frame not in self.present.get(key, ()):
+                    continue
+                if abs(m.determinant()) < 1e-18:
+                    continue
+                self.tracks.record((key, "transform"), t, {"matrix": self.place(key, m)})
+                if key[0] == "mesh" and key in self.frame_meshes and self.deform_blur(obj):
+                    self.deformation_step(key, obj, k)
+        self.step_data.clear()
+        cam = self.frame_camera
+        if cam is not None and cam.name in depsgraph.objects:
+            self.tracks.record((("camera",), "value"), t, self.camera(depsgraph.objects[cam.name]))
+
+    def place(self, key, m):
+        """The object transform written for entity `key` at matrix_world m."""
+        extra = self.placement.get(key)
+        return self.flat(key, m @ extra if extra is not None else m)
+
+    def deform_blur(self, obj):
+        c = getattr(obj.original, "cycles", None)
+        return c is None or getattr(c, "use_deform_motion", True)
+
+    def deformation_step(self, key, obj, k):
+        """The mesh of entity `key` at motion step k, welded as the frame's (the same vertices
+        in the same order), or the frame's own mesh when its topology changed within the
+        shutter. Extracted only where Blender re-evaluated the geometry at this step."""
+        _, frame_data, slot = self.frame_meshes[key]
+        name = obj.original.name
+        if name in self.step_data:
+            data = self.step_data[name]
+        elif name in self.flagged:
+            data = meshes.extract(obj, weld_from=frame_data)
+            self.dirty.add(name)  # the next frame extracts (and welds) its own mesh again
+            self.last_data.pop(name, None)
+            if data is None or data.topology != frame_data.topology or not data.slots:
+                self.warn(name, "its topology changes within the shutter on frame %d: no "
+                          "deformation blur there" % self.frame)
+                data = frame_data
+            self.step_data[name] = data
+        else:
+            data = self.previous_step.get(name, frame_data)
+        self.next_previous[name] = data
+        if slot not in data.slots:
+            data = frame_data
+        if data.digest(slot) != frame_data.digest(slot):
+            self.deforming.add(key)
+        self.step_series.setdefault(key, {}).setdefault(self.frame, {})[k] = (
+            data.digest(slot), meshes.writer(data, slot))
+
+    # ---- instances (particles, collection instances) ---------------------------------
+    def instances(self, parent, proto, matrices):
+        pname = proto.original.name
+        owner = "%s (instances of %s)" % (parent, pname) if parent else pname
+        if proto.type not in ("MESH", "CURVE", "SURFACE", "META", "FONT"):
+            self.warn(owner, "instanced %s objects are not exported; skipped" % proto.type)
+            return
+        data = self.mesh_data(proto)
+        if data is None:
+            self.warn(owner, "instanced %s without a mesh result; skipped" % proto.type)
+            return
+        good = [m for m in matrices if abs(m.determinant()) > 1e-18]
+        if not good:
+            return
+        lines = ["umbra-instances 1"]
+        for m in good:
+            u = matrix_to_umbra(m)
+            lines.append(" ".join("%.9g" % u[r][c] for r in range(3) for c in range(4)))
+        text = ("\n".join(lines) + "\n").encode("ascii")
+        digest = hashlib.blake2b(text, digest_size=16).hexdigest()
+        slots = sorted(data.slots)
+        for slot in slots:
+            material = proto.material_slots[slot].material if slot < len(proto.material_slots) else None
+            mname = self.material(material, pname)
+            if self.materials[mname].get("type") == "emission" or self.materials[mname].get("emission"):
+                self.warn(owner, "emissive instances are not supported (each would be a light); "
+                          "skipped")
+                continue
+            key = ("inst", parent, pname, slot)
+            label = "%s.%s" % (parent or "instances", pname)
+            uname = self.name_for(key, label if len(slots) == 1 else "%s.%s" % (label, mname))
+            self.source_of[uname] = parent or pname
+            self.series(key, uname, "ply").put(self.frame, data.digest(slot),
+                                              meshes.writer(data, slot))
+            self.series(key + ("list",), uname, "inst").put(self.frame, digest,
+                                                            lambda p, t=text: _write_bytes(p, t))
+            self.present.setdefault(key, set()).add(self.frame)
+            if key not in self.objects:
+                self.objects[key] = {"name": uname, "order": len(self.objects)}
+            self.tracks.record((key, "material"), self.frame, mname)
+            self.instance_keys.add(key)
+        if self.shutter and len(good) > 0:
+            self.moving_instances.setdefault(owner, []).append((self.frame, digest))
+
+    # ---- lights ---------------------------------------------------------------------------
+    def light(self, obj, matrix):
+        light = obj.data
+        name = obj.original.name
+        c = light.color
+        key = ("light", name)
+        uname = self.name_for(key, name)
+        pos = to_umbra(matrix.to_translation())
+        axis = (matrix.to_3x3() @ mathutils.Vector((0, 0, -1))).normalized()
+        if light.type in ("POINT", "SPOT"):
+            # Cycles 3.4: radiance P C / (4 pi * pi r^2) over a disk of radius r facing the
+            # shading point, i.e. intensity P C / (4 pi) whatever r.
+            k = light.energy / (4 * math.pi)
+            entry = {"name": uname, "position": pos, "intensity": [c[0] * k, c[1] * k, c[2] * k]}
+            if light.shadow_soft_size > 0:
+                self.warn(name, "light radius %.3g exported as a point (sharp shadows)"
+                          % light.shadow_soft_size)
+            if light.type == "POINT":
+                entry["type"] = "point"
+            else:
+                entry["type"] = "spot"
+                entry["target"] = [pos[i] + v for i, v in enumerate(to_umbra(axis))]
+                # Blender's spot: cone of full angle spot_size, blend as Cycles 3.4 computes it.
+                entry["cone_angle"] = round(math.degrees(light.spot_size) / 2, 6)
+                entry["blender_blend"] = round(light.spot_blend, 6)
+            self.light_on_frame(key, entry)
+        elif light.type == "SUN":
+            entry = {"name": uname, "type": "directional", "direction": to_umbra(axis),
+                     "irradiance": [c[0] * light.energy, c[1] * light.energy, c[2] * light.energy],
+                     "angle": round(math.degrees(light.angle), 6)}
+            self.light_on_frame(key, entry)
+        elif light.type == "AREA":
+            # A one-sided emitter facing the light's -Z, of radiance P C / (4 A) (Cycles 3.4), A
+            # its world-space area (the object's scale counts). The unit shape is written once
+            # and sized by the transform, so an animated size is a keyframed transform.
+            sx = light.size
+            sy = light.size_y if light.shape in ("RECTANGLE", "ELLIPSE") else light.size
+            round_shape = light.shape in ("DISK", "ELLIPSE")
+            ax = matrix.to_3x3() @ mathutils.Vector((sx, 0, 0))
+            ay = matrix.to_3x3() @ mathutils.Vector((0, sy, 0))
+            area = ax.length * ay.length * (math.pi / 4 if round_shape else 1)
+            if area <= 0:
+                self.warn(name, "area light of zero size on frame %d; hidden there" % self.frame)
+                return
+            k = light.energy / (4 * area)
+            if light.spread < math.pi - 1e-4:
+                self.warn(name, "area light spread %.1f deg exported as 180"
+                          % math.degrees(light.spread))
+            key = ("area", name)
+            uname = self.name_for(key, name)
+            mname = "light_" + uname
+            self.materials[mname] = {"type": "emission", "radiance": [c[0] * k, c[1] * k, c[2] * k]}
+            shape = "disk" if round_shape else "square"
+            self.area_shapes[key] = shape
+            self.placement[key] = mathutils.Matrix.Diagonal((sx, sy, 1, 1))
+            # Cycles' lights are invisible to camera rays, and Cycles 3.4 does not blur lights.
+            self.object_on_frame(key, uname, {"material": mname},
+                                 matrix @ self.placement[key], blurs=False)
+            self.light_objects.add(uname)
+            self.source_of[uname] = name
+        else:
+            self.warn(name, "light type %s is not supported; skipped" % light.type)
+
+    def light_on_frame(self, key, entry):
+        self.present.setdefault(key, set()).add(self.frame)
+        if key not in self.lights:
+            self.lights[key] = len(self.lights)
+        for k, v in entry.items():
+            self.tracks.record((key, k), self.frame, v)
 
     # ---- camera and render ----------------------------------------------------------------
-    def camera(self):
-        cam = self.scene.camera
-        if cam is None:
-            raise RuntimeError("the scene has no camera")
+    def active_camera(self, frame):
+        """The camera of `frame`: the last timeline marker with a camera at or before it (before
+        the first, the first one's), else the scene's camera, as Blender switches them."""
+        marked = sorted((m.frame, m.camera) for m in self.scene.timeline_markers if m.camera)
+        if not marked:
+            return self.scene.camera
+        cam = marked[0][1]
+        for f, c in marked:
+            if f <= frame:
+                cam = c
+        return cam
+
+    def camera(self, cam):
         m = cam.matrix_world.normalized()
         eye = m.to_translation()
         forward = (m.to_3x3() @ mathutils.Vector((0, 0, -1))).normalized()
         up = (m.to_3x3() @ mathutils.Vector((0, 1, 0))).normalized()
         d = cam.data
         if d.type != "PERSP":
-            self.warn(cam.name, "camera type %s exported as perspective" % d.type)
+            self.warn(cam.original.name, "camera type %s exported as perspective" % d.type)
         w, h = self.resolution()
         if d.sensor_fit == "VERTICAL":
             tan_half = d.sensor_height / 2 / d.lens
@@ -480,7 +645,7 @@ class Exporter:
         c = {"eye": to_umbra(eye), "target": to_umbra(eye + forward), "up": to_umbra(up),
              "fov": round(math.degrees(2 * math.atan(tan_half)), 6)}
         if abs(d.shift_x) > 1e-6 or abs(d.shift_y) > 1e-6:
-            self.warn(cam.name, "lens shift is not supported; exported centred")
+            self.warn(cam.original.name, "lens shift is not supported; exported centred")
         if d.dof.use_dof:
             dist = d.dof.focus_distance
             if d.dof.focus_object is not None:
@@ -494,10 +659,10 @@ class Exporter:
         events (1 = direct light only): max_depth = max_bounces + 1. Cycles' per-kind limits
         (diffuse, glossy, transmission, volume) have no Umbra equivalent; a volume limit below
         the total is reported, since Cycles' default of 0 makes its smoke single-scattering."""
-        if self.scene.render.engine != "CYCLES":
+        if self.engine != "CYCLES":
             return 8
         c = self.scene.cycles
-        if any(m.get("medium") for m in self.objects) and c.volume_bounces < c.max_bounces:
+        if self.has_media and c.volume_bounces < c.max_bounces:
             self.warn("render", "Cycles volume bounces (%d) below max bounces (%d): Umbra's "
                       "smoke scatters up to %d times, as every other path"
                       % (c.volume_bounces, c.max_bounces, c.max_bounces + 1))
@@ -509,16 +674,56 @@ class Exporter:
                 max(1, r.resolution_y * r.resolution_percentage // 100))
 
     def samples(self):
-        if self.scene.render.engine == "CYCLES":
+        if self.engine == "CYCLES":
             return int(self.scene.cycles.samples)
         return 64
+
+    def pixel_filter(self):
+        """Cycles 3.4's pixel filter (scene/film.cpp filter_table): Blackman-Harris of width w is
+        the window over [-w, w], Umbra's of radius w; a box of width w spans [-w/2, w/2]; a
+        Gaussian of width w has sigma w/4, Umbra's of radius 3/4 w (cut at 3 sigma instead of
+        6: the tail holds 0.3% of it)."""
+        if self.engine != "CYCLES":
+            return None
+        c = self.scene.cycles
+        w = float(c.filter_width)
+        kind = c.pixel_filter_type
+        if kind == "BLACKMAN_HARRIS":
+            return {"type": "blackman-harris", "radius": round(min(8.0, max(0.1, w)), 6)}
+        if kind == "BOX":
+            return {"type": "box", "radius": round(min(8.0, max(0.1, w / 2)), 6)}
+        return {"type": "gaussian", "radius": round(min(8.0, max(0.1, 0.75 * w)), 6)}
+
+    def motion_settings(self):
+        """render.shutter and render.motion_steps: the steps of the object that Cycles samples
+        most finely (every object is sampled at the same times in Umbra)."""
+        r = self.scene.render
+        curve = r.motion_blur_shutter_curve
+        try:
+            curve.initialize()
+            ys = [curve.evaluate(curve.curves[0], i / 16) for i in range(17)]
+            if max(ys) - min(ys) > 1e-4:
+                self.warn("render", "the motion blur shutter curve is not flat; Umbra's shutter "
+                          "is open evenly over its interval")
+        except (AttributeError, IndexError, RuntimeError):
+            pass
+        c = getattr(self.scene, "cycles", None)
+        if c is not None and getattr(c, "rolling_shutter_type", "NONE") != "NONE":
+            self.warn("render", "rolling shutter is not supported; every row sees the whole "
+                      "shutter")
+        steps = [animation.object_motion_steps(o) for o in self.scene.objects]
+        n = max([s for s in steps if s > 0] + [3])
+        if n > 64:
+            self.warn("render", "motion steps above 64 exported as 64")
+            n = 64
+        return n
 
     # ---- casters and catchers -------------------------------------------------------------
     def collection_members(self, name):
         coll = bpy.data.collections.get(name)
         return {o.name for o in coll.all_objects} if coll else set()
 
-    def roles(self):
+    def roles(self, objects):
         caster_src = self.collection_members(CASTERS_COLLECTION)
         catcher_src = self.collection_members(CATCHERS_COLLECTION)
         for o in self.scene.objects:
@@ -527,8 +732,8 @@ class Exporter:
             if o.get("umbra_catcher"):
                 catcher_src.add(o.name)
         casters, catchers = [], []
-        for e in self.objects:
-            src = e.get("_source")
+        for e in objects:
+            src = self.source_of.get(e["name"])
             if src in caster_src:
                 p = bpy.data.objects[src].get("umbra_skip_probability") if src in bpy.data.objects else None
                 casters.append({"name": e["name"], "skip_probability": float(p)} if p else e["name"])
@@ -537,15 +742,26 @@ class Exporter:
         if casters and not catchers:
             # The default: every other surface catches, so "main + layer" removes the cast
             # shadows and keeps the casters as they look (docs/blender.md).
-            catchers = [e["name"] for e in self.objects
-                        if e.get("_source") not in caster_src and "shape" in e and not e.get("_light")]
+            catchers = [e["name"] for e in objects
+                        if self.source_of.get(e["name"]) not in caster_src and "shape" in e
+                        and e["name"] not in self.light_objects]
         return casters, catchers
 
-    # ---- the whole scene ------------------------------------------------------------------
-    def run(self):
+    # ---- the shot -------------------------------------------------------------------------
+    def export_frame(self, depsgraph):
+        """Everything on the frame in hand, at the frame's own time."""
         from . import volumes
-        for inst in self.depsgraph.object_instances:
+        self.materials = {}
+        self.frame_meshes = {}
+        self.step_data = {}
+        groups = {}
+        for inst in depsgraph.object_instances:
             obj = inst.object
+            if inst.is_instance:
+                parent = inst.parent.original.name if inst.parent is not None else ""
+                groups.setdefault((parent, obj.original.name), (obj, []))[1].append(
+                    inst.matrix_world.copy())
+                continue
             if obj.original.hide_render:
                 continue
             m = inst.matrix_world.copy()
@@ -558,40 +774,342 @@ class Exporter:
             elif obj.type in ("MESH", "CURVE", "SURFACE", "META", "FONT"):
                 for mod in getattr(obj, "modifiers", []):
                     if mod.type == "PARTICLE_SYSTEM" and mod.particle_system.settings.type == "HAIR":
-                        self.warn(obj.name, "hair system '%s' is not supported; skipped"
+                        self.warn(obj.original.name, "hair system '%s' is not supported; skipped"
                                   % mod.particle_system.name)
                 self.mesh_object(obj, m)
             elif obj.type in ("EMPTY", "ARMATURE", "LIGHT_PROBE", "SPEAKER"):
                 continue
             else:
-                self.warn(obj.name, "object type %s is not supported; skipped" % obj.type)
-        self.world()
-        casters, catchers = self.roles()
+                self.warn(obj.original.name, "object type %s is not supported; skipped" % obj.type)
+        for (parent, _), (proto, mats) in groups.items():
+            self.instances(parent, proto, mats)
+        for key in self.objects:
+            self.keys_of.setdefault(self.key_source(key), set()).add(key)
+        for mname, m in self.materials.items():
+            self.material_order.setdefault(mname, len(self.material_order))
+            self.tracks.record(("material", mname), self.frame, m)
+        env = self.world(depsgraph.scene.world)
+        if env is not None:
+            self.light_on_frame(("world",), env)
+        cam = self.active_camera(self.frame)
+        if cam is None:
+            raise RuntimeError("the scene has no camera on frame %d" % self.frame)
+        self.frame_camera = cam
+        self.tracks.record((("camera",), "value"), self.frame, self.camera(depsgraph.objects[cam.name]))
+
+    def key_source(self, key):
+        return key[1]
+
+    def run(self, depsgraph, frame_set):
+        """The whole shot: `frame_set(frame, subframe)` re-evaluates `depsgraph` there."""
+        from . import volumes
+        self.has_media = False
+        self.steps = self.motion_settings() if self.shutter else 0
+        self.file_series = {}
+        self.store = meshes.MeshFiles(self.assets)
+        self.dirty = set()
+        self.held = set()
+        self.keys_of = {}
+        self.placement = {}
+        self.area_shapes = {}
+        self.step_series = {}
+        self.deforming = set()
+        self.instance_keys = set()
+        self.moving_instances = {}
+        self.material_order = {}
+        self.saved = {}
+        self.frame_camera = None
+        self.grid_keys = set()
+        self.flagged = set()
+        self.last_data = {}
+        self.step_data = {}
+
+        def evaluate(t):
+            # Which objects' geometry Blender evaluated again: only those are extracted again.
+            f, s = animation.split_time(t)
+            frame_set(f, s)
+            self.flagged = {u.id.original.name for u in depsgraph.updates
+                            if isinstance(u.id, bpy.types.Object) and u.is_updated_geometry}
+            self.dirty |= self.flagged
+
+        for frame in self.frame_list:
+            self.frame, self.time = frame, float(frame)
+            evaluate(frame)
+            self.export_frame(depsgraph)
+            if self.shutter:
+                self.previous_step = {}
+                for k, t in enumerate(animation.step_times(frame, self.shutter, self.steps)):
+                    evaluate(t)
+                    self.next_previous = {}
+                    self.step_motion(depsgraph, k, t)
+                    self.previous_step = self.next_previous
+        self.has_media = any(k[0] == "medium" for k in self.objects)
+        return self.document()
+    # ---- the document ---------------------------------------------------------------------
+    def held_samples(self, key, fields):
+        """Cycles 3.4 does not blur lights: their values stay the frame's over its shutter."""
+        if not self.shutter:
+            return
+        for field in fields:
+            for t, v in list(self.tracks.samples.get((key, field), [])):
+                if abs(t - round(t)) > 1e-9 or round(t) not in self.present.get(key, ()):
+                    continue
+                for s in animation.step_times(int(round(t)), self.shutter, self.steps):
+                    if abs(s - t) > 1e-9:
+                        self.tracks.record((key, field), s, v)
+
+    def merged(self, key, owner, what):
+        value, problem = self.tracks.value(key)
+        if problem:
+            self.warn(owner, "%s %s; the first frame's value is used" % (what, problem))
+        return value
+
+    def visibility(self, key):
+        """None when `key` is on every frame, else its keyframed `visible`."""
+        on = self.present.get(key, set())
+        if all(f in on for f in self.frame_list):
+            return None
+        for f in self.frame_list:
+            self.tracks.record((key, "visible"), f, f in on)
+        return self.tracks.value((key, "visible"))[0]
+
+    def document(self):
+        objects = []
+        for key, info in sorted(self.objects.items(), key=lambda kv: kv[1]["order"]):
+            uname = info["name"]
+            owner = self.source_of.get(uname, uname)
+            if key in self.held:
+                self.held_samples(key, ("transform",))
+            e = {"name": uname}
+            if key[0] == "medium":
+                e["medium"] = self.merged((key, "medium"), owner, "a volume setting")
+            else:
+                if key[0] == "area":
+                    e["shape"] = {"type": "mesh", "file": self.area_mesh(self.area_shapes[key])}
+                    e["visible_to_camera"] = False
+                else:
+                    series = self.file_series[key]
+                    e["shape"] = {"type": "mesh", "file": series.finish(self.frame_list)}
+                    if key in self.deforming:
+                        e["shape"]["motion_files"] = self.motion_files(key, series)
+                e["material"] = self.merged((key, "material"), owner, "its material")
+            if key in self.instance_keys:
+                lst = self.file_series[key + ("list",)]
+                e["instances"] = {"file": lst.finish(self.frame_list)}
+                if self.shutter and lst.per_frame:
+                    self.warn(owner, "instances move per frame but are not motion-blurred")
+            else:
+                e["transform"] = self.merged((key, "transform"), owner, "its transform")
+            v = self.visibility(key)
+            if v is not None:
+                e["visible"] = v
+            objects.append(e)
+        lights = []
+        for key, _ in sorted(self.lights.items(), key=lambda kv: kv[1]):
+            fields = [f for (k, f) in self.tracks.samples if k == key and f != "visible"]
+            self.held_samples(key, fields)
+            entry = {f: self.merged((key, f), key[-1], "light setting '%s'" % f) for f in fields}
+            if key == ("world",) and self.always_black(key):
+                continue
+            v = self.visibility(key)
+            if v is not None:
+                entry["visible"] = v
+            lights.append(entry)
+        materials = {m: self.merged(("material", m), m, "a material setting")
+                     for m, _ in sorted(self.material_order.items(), key=lambda kv: kv[1])}
+        casters, catchers = self.roles(objects)
         w, h = self.resolution()
-        frames = self.frames or (self.scene.frame_start, self.scene.frame_end)
-        doc = {
-            "render": {"resolution": [w, h], "spp": self.samples(),
-                       "max_depth": self.max_depth(),
-                       "frames": [int(frames[0]), int(frames[1])]},
-            "camera": self.camera(),
-            "materials": self.materials,
-            "objects": [{k: v for k, v in e.items() if not k.startswith("_")} for e in self.objects],
-            "lights": self.lights,
-        }
+        render = {"resolution": [w, h], "spp": self.samples(), "max_depth": self.max_depth(),
+                  "frames": [self.first, self.last], "fps": round(self.fps, 6)}
+        flt = self.pixel_filter()
+        if flt:
+            render["filter"] = flt
+        if self.step > 1:
+            render["frame_step"] = self.step
+        if self.shutter:
+            render["shutter"] = [round(self.shutter[0], 6), round(self.shutter[1], 6)]
+            render["motion_steps"] = self.steps
+        camera = self.merged((("camera",), "value"), "camera", "the camera")
+        doc = {"render": render, "camera": camera, "materials": materials, "objects": objects,
+               "lights": lights}
         if casters:
             doc["shadow_layers"] = {"casters": casters, "aovs": ["shadow_ratio"]}
             if catchers:
                 doc["shadow_layers"]["catchers"] = catchers
         return doc
 
+    def always_black(self, key):
+        for (k, f), samples in self.tracks.samples.items():
+            if k == key and f in ("radiance", "scale"):
+                for _, v in samples:
+                    if (max(v) if isinstance(v, list) else v) > 0:
+                        return False
+        return ("file" not in [f for (k, f) in self.tracks.samples if k == key]) or \
+            all(v <= 0 for _, v in self.tracks.samples.get((key, "scale"), [(0, 1)]))
+
+    def motion_files(self, key, series):
+        """One file per motion step of every frame: the deformed mesh where it deforms, the
+        frame's own mesh where it does not."""
+        steps = self.step_series.get(key, {})
+        names = []
+        for k in range(self.steps):
+            names.append(series.step_pattern(k))
+        for f in range(self.first, self.last + 1):  # every frame needs its files (assets)
+            by_step = steps.get(f, {}) if f in self.present.get(key, ()) else {}
+            for k in range(self.steps):
+                digest, write = by_step.get(k, (None, None))
+                if write is None:
+                    series.link_step(f, k)
+                else:
+                    series.put_step(f, k, digest, write)
+        return names
+
+    def area_mesh(self, shape):
+        """A unit square or disk (diameter 1) in the light's XY plane, facing its -Z, written once
+        (Umbra's axes): the transform sizes and places it."""
+        key = ("area-mesh", shape)
+        if key in self.saved:
+            return self.saved[key]
+        os.makedirs(self.assets, exist_ok=True)
+        path = os.path.join(self.assets, "umbra_area_%s.obj" % shape)
+        if shape == "disk":
+            n = 48
+            pts = [(0.5 * math.cos(2 * math.pi * i / n), 0.5 * math.sin(2 * math.pi * i / n))
+                   for i in range(n)]
+        else:
+            pts = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]
+        with open(path, "w") as f:
+            f.write("v 0 0 0\n")
+            for x, y in pts:
+                f.write("v %.7g %.7g %.7g\n" % tuple(to_umbra((x, y, 0))))
+            m = len(pts)
+            # Counter-clockwise seen from -Z (local): the front faces down the light's axis.
+            for i in range(m):
+                a, b = i + 2, (i + 1) % m + 2
+                f.write("f 1 %d %d\n" % (b, a))
+        self.saved[key] = os.path.relpath(path, self.out_dir).replace(os.sep, "/")
+        return self.saved[key]
+
+
+def _write_bytes(path, data):
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
+
+
+class FileSeries:
+    """A file an entity needs on every frame: one file (assets/NAME.EXT) while its content stays
+    the same, one per frame (assets/NAME.####.EXT) from the first frame it changes on; frames
+    that repeat a file are hard links to it (MeshFiles)."""
+
+    def __init__(self, name, ext, store):
+        self.name, self.ext, self.store = name, ext, store
+        self.first = None  # (digest, write) while nothing changed
+        self.frames = []
+        self.per_frame = False
+        self.written = {}  # frame -> digest
+
+    def _path(self, frame, step=None):
+        tail = ".m%d" % step if step is not None else ""
+        return "%s.%s%s.%s" % (self.name, frame_digits(4, frame), tail, self.ext)
+
+    def put(self, frame, digest, write):
+        if not self.per_frame:
+            if self.first is None:
+                self.first = (digest, write)
+                self.frames = [frame]
+                return
+            if digest == self.first[0]:
+                self.frames.append(frame)
+                return
+            self.per_frame = True
+            for f in self.frames:
+                self.store.put_file(self._path(f), self.first[0], self.first[1])
+                self.written[f] = self.first[0]
+            self.first = None
+        self.store.put_file(self._path(frame), digest, write)
+        self.written[frame] = digest
+
+    def finish(self, frames):
+        """The name the scene writes; every frame of `frames` gets a file (one it lacks, a
+        frame the entity is hidden on, is linked to its nearest: the asset list wants every
+        frame's file)."""
+        if not self.per_frame:
+            if self.first is not None:
+                self.store.put_file("%s.%s" % (self.name, self.ext), self.first[0], self.first[1])
+            return "assets/%s.%s" % (self.name, self.ext)
+        have = sorted(self.written)
+        for f in range(frames[0], frames[-1] + 1):
+            if f not in self.written:
+                near = min(have, key=lambda g: abs(g - f))
+                self.store.link(self._path(near), self._path(f))
+                self.written[f] = self.written[near]
+        return "assets/%s.####.%s" % (self.name, self.ext)
+
+    def step_pattern(self, k):
+        return "assets/%s.####.m%d.%s" % (self.name, k, self.ext)
+
+    def put_step(self, frame, k, digest, write):
+        self.store.put_file(self._path(frame, k), digest, write)
+        self.steps_written = getattr(self, "steps_written", set()) | {frame}
+
+    def link_step(self, frame, k):
+        src = self._path(frame) if self.per_frame else "%s.%s" % (self.name, self.ext)
+        self.store.link(src, self._path(frame, k))
+
+
+def _engine_class():
+    """A render engine registered only while an export runs: Blender hands a render engine the
+    depsgraph it renders with (render visibility, render modifier levels) and a frame_set that
+    evaluates it at any frame and sub-frame, which is how Cycles samples its motion steps."""
+    class UMBRA_RE_export(bpy.types.RenderEngine):
+        bl_idname = "UMBRA_EXPORT"
+        bl_label = "Umbra export"
+        job = None
+
+        def render(self, depsgraph):
+            job = type(self).job
+            if job is None or job.get("doc") is not None or job.get("error") is not None:
+                return  # one view layer is enough: the shot is the same
+            try:
+                job["doc"] = job["exporter"].run(depsgraph, self.frame_set)
+            except Exception as e:  # reported by export_scene
+                import traceback
+                job["error"] = e
+                job["trace"] = traceback.format_exc()
+    return UMBRA_RE_export
+
 
 def export_scene(out_json, frames=None, scene=None):
-    """Exports the current (or given) scene; returns the warning lines."""
+    """Exports the current (or given) scene over `frames` (first, last; default the scene's
+    range); returns the warning lines. The scene is evaluated through a render with a private
+    engine (above); its settings, frame and compositor are left as they were."""
     import json
     scene = scene or bpy.context.scene
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    ex = Exporter(scene, depsgraph, out_json, frames)
-    doc = ex.run()
+    ex = Exporter(scene, out_json, frames)
+    engine = _engine_class()
+    job = {"exporter": ex, "doc": None, "error": None}
+    engine.job = job
+    r = scene.render
+    saved = (r.engine, r.use_compositing, r.use_sequencer, r.use_single_layer,
+             scene.frame_current, scene.frame_subframe)
+    bpy.utils.register_class(engine)
+    try:
+        r.engine = engine.bl_idname
+        r.use_compositing = False
+        r.use_sequencer = False
+        r.use_single_layer = True
+        bpy.ops.render.render(scene=scene.name)
+    finally:
+        r.engine, r.use_compositing, r.use_sequencer, r.use_single_layer = saved[:4]
+        bpy.utils.unregister_class(engine)
+        scene.frame_set(saved[4], subframe=saved[5])
+    if job["error"] is not None:
+        raise job["error"]
+    if job["doc"] is None:
+        raise RuntimeError("Blender did not evaluate the scene (does it have a camera?)")
+    doc = job["doc"]
     os.makedirs(os.path.dirname(os.path.abspath(out_json)), exist_ok=True)
     tmp = out_json + ".tmp"
     with open(tmp, "w") as f:

@@ -28,7 +28,7 @@ import os
 import bpy
 import mathutils
 
-from .export import AXES, rows
+from . import animation
 
 
 def fluid_domain(obj):
@@ -121,28 +121,25 @@ def medium_from_node(node, ex, owner, fluid):
     return m
 
 
-def export(ex, obj, matrix):
+def cache_pattern(ex, obj, name):
+    """Copies the object's OpenVDB frames for the shot into assets/NAME/ once; returns their
+    file pattern relative to the scene, or None (warned) when there are none."""
     fluid = fluid_domain(obj)
-    name = ex.unique(obj.name)
-    node = principled_volume(obj, obj.name, ex)
-    frame = ex.scene.frame_current
     if fluid is not None:
         ds = fluid.domain_settings
         if ds.domain_type != "GAS":
             ex.warn(obj.name, "liquid domains are not exported (only gas: smoke and fire)")
-            return
+            return None
         if ds.cache_data_format != "OPENVDB":
             ex.warn(obj.name, "fluid cache format %s: only OpenVDB caches can be exported; "
                     "skipped" % ds.cache_data_format)
-            return
+            return None
         if ds.use_adaptive_domain:
             ex.warn(obj.name, "adaptive domain: the grid's placement per frame is not exported; "
                     "the full domain box is used")
-        cache = bpy.path.abspath(ds.cache_directory)
-        data = os.path.join(cache, "data")
-        first, last = ex.frames or (ex.scene.frame_start, ex.scene.frame_end)
+        data = os.path.join(bpy.path.abspath(ds.cache_directory), "data")
         files = []
-        for f in range(int(first), int(last) + 1):
+        for f in range(ex.first, ex.last + 1):
             p = os.path.join(data, "fluid_data_%04d.vdb" % f)
             if os.path.isfile(p):
                 files.append(p)
@@ -150,52 +147,106 @@ def export(ex, obj, matrix):
                 ex.warn(obj.name, "cache frame %d is missing (%s)" % (f, p))
         if not files:
             ex.warn(obj.name, "no baked OpenVDB cache frame found in %s; skipped" % data)
-            return
+            return None
         for p in files:
             ex.asset(p, folder=name)
-        rel = sequence_pattern(ex.copied[os.path.abspath(files[0])], first)
-        # Placement: see the module's comment. The mesh of the domain is the box it fills.
-        local = [mathutils.Vector(c) for c in obj.bound_box]
-        lo = mathutils.Vector((min(v.x for v in local), min(v.y for v in local), min(v.z for v in local)))
-        hi = mathutils.Vector((max(v.x for v in local), max(v.y for v in local), max(v.z for v in local)))
-        scale = obj.matrix_world.to_scale()
-        extent = mathutils.Vector(((hi - lo).x * scale.x, (hi - lo).y * scale.y, (hi - lo).z * scale.z))
-        voxel = max(extent) / max(1, ds.resolution_max)
-        res = [max(4, int(e / voxel + 0.5)) for e in extent]
-        cell = [e / r for e, r in zip(extent, res)]
-        m = (matrix @ mathutils.Matrix.Translation(lo)
-             @ mathutils.Matrix.Diagonal((1 / scale.x, 1 / scale.y, 1 / scale.z, 1))
-             @ mathutils.Matrix.Translation((cell[0] / 2, cell[1] / 2, cell[2] / 2))
-             @ mathutils.Matrix.Diagonal((cell[0] / voxel, cell[1] / voxel, cell[2] / voxel, 1)))
-        medium = medium_from_node(node, ex, obj.name, fluid)
-        medium["file"] = rel
-    else:
-        vol = obj.data
-        path = bpy.path.abspath(vol.filepath, library=vol.library)
-        if vol.is_sequence:
-            pattern = sequence_pattern(path, frame)
-            first, last = ex.frames or (ex.scene.frame_start, ex.scene.frame_end)
-            found = None
-            for f in range(int(first), int(last) + 1):
-                n = f - vol.frame_start + 1 + vol.frame_offset
-                p = pattern.replace("#" * pattern.count("#"), str(n).zfill(pattern.count("#")))
-                if os.path.isfile(p):
-                    copied = ex.asset(p, folder=name)
-                    found = found or copied
-                else:
-                    ex.warn(obj.name, "volume sequence frame %d is missing (%s)" % (f, p))
-            if not found:
-                return
-            if vol.frame_start != 1 or vol.frame_offset != 0:
-                ex.warn(obj.name, "volume sequence start/offset: frames are taken by scene frame")
-            rel = sequence_pattern(found, frame)
+        return sequence_pattern(ex.copied[os.path.abspath(files[0])], ex.first)
+    vol = obj.data
+    path = bpy.path.abspath(vol.filepath, library=vol.library)
+    if not vol.is_sequence:
+        if not os.path.isfile(path):
+            ex.warn(obj.name, "volume file %s is missing; skipped" % path)
+            return None
+        return ex.asset(path)
+    pattern = sequence_pattern(path, ex.scene.frame_current)
+    found = None
+    for f in range(ex.first, ex.last + 1):
+        n = f - vol.frame_start + 1 + vol.frame_offset
+        p = pattern.replace("#" * pattern.count("#"), str(n).zfill(pattern.count("#")))
+        if os.path.isfile(p):
+            copied = ex.asset(p, folder=name)
+            found = found or copied
         else:
-            if not os.path.isfile(path):
-                ex.warn(obj.name, "volume file %s is missing; skipped" % path)
-                return
-            rel = ex.asset(path)
-        m = matrix
-        medium = medium_from_node(node, ex, obj.name, None)
-        medium["file"] = rel
-    ex.objects.append({"name": name, "medium": medium,
-                       "transform": {"matrix": sum(rows(AXES @ m), [])}, "_source": obj.name})
+            ex.warn(obj.name, "volume sequence frame %d is missing (%s)" % (f, p))
+    if not found:
+        return None
+    if vol.frame_start != 1 or vol.frame_offset != 0:
+        ex.warn(obj.name, "volume sequence start/offset: frames are taken by scene frame")
+    return sequence_pattern(found, ex.scene.frame_current)
+
+
+def grid_placement(obj, fluid):
+    """The map from the grid's file coordinates to the object's local space (the domain box's
+    stretch for a fluid: the module's comment), and the velocity scale that makes Umbra's
+    velocity blur Cycles' (below)."""
+    if fluid is None:
+        return mathutils.Matrix.Identity(4), [1.0, 1.0, 1.0]
+    ds = fluid.domain_settings
+    local = [mathutils.Vector(c) for c in obj.bound_box]
+    lo = mathutils.Vector((min(v.x for v in local), min(v.y for v in local), min(v.z for v in local)))
+    hi = mathutils.Vector((max(v.x for v in local), max(v.y for v in local), max(v.z for v in local)))
+    scale = obj.matrix_world.to_scale()
+    extent = mathutils.Vector(((hi - lo).x * scale.x, (hi - lo).y * scale.y, (hi - lo).z * scale.z))
+    voxel = max(extent) / max(1, ds.resolution_max)
+    res = [max(4, int(e / voxel + 0.5)) for e in extent]
+    cell = [e / r for e, r in zip(extent, res)]
+    m = (mathutils.Matrix.Translation(lo)
+         @ mathutils.Matrix.Diagonal((1 / scale.x, 1 / scale.y, 1 / scale.z, 1))
+         @ mathutils.Matrix.Translation((cell[0] / 2, cell[1] / 2, cell[2] / 2))
+         @ mathutils.Matrix.Diagonal((cell[0] / voxel, cell[1] / voxel, cell[2] / voxel, 1)))
+    # Cycles 3.4 (sync_smoke_volume, volume_shader_motion_blur) moves a domain's lookups by
+    # the cache's raw velocity read as object-space units per second times the domain's
+    # velocity_scale; Umbra reads the velocity in the file's units, which this placement
+    # stretches to local space by c / (s v) on each axis: the per-axis velocity scale undoes
+    # that stretch (1 for an unscaled cube). Checked against Cycles in
+    # BlenderAnimation.VelocityBlurOfAWindBlownPlumeMatchesCycles.
+    return m, [s * voxel / c for c, s in zip(cell, scale)]
+
+
+def export(ex, obj, matrix):
+    """A fluid domain or Volume object on the frame in hand."""
+    fluid = fluid_domain(obj)
+    name = obj.original.name
+    key = ("medium", name)
+    uname = ex.name_for(key, name)
+    if name not in ex.volume_files:
+        ex.volume_files[name] = cache_pattern(ex, obj.original, uname)
+    pattern = ex.volume_files[name]
+    if pattern is None:
+        return
+    node = principled_volume(obj, name, ex)
+    medium = medium_from_node(node, ex, name, fluid)
+    medium["file"] = pattern
+    placement, velocity_factor = grid_placement(obj, fluid)
+    if ex.shutter:
+        blur = velocity_blur(ex, obj, fluid, velocity_factor)
+        if blur:
+            medium.update(blur)
+    ex.placement[key] = placement
+    ex.grid_keys.add(key)
+    ex.source_of[uname] = name
+    ex.object_on_frame(key, uname, {"medium": medium}, matrix @ placement,
+                       blurs=animation.object_motion_steps(obj.original) > 0, grid=True)
+
+
+def velocity_blur(ex, obj, fluid, factor):
+    """The velocity grid and scale, as Cycles 3.4 blurs the volume (nothing when it does not)."""
+    if animation.object_motion_steps(obj.original) == 0:
+        return None
+    if fluid is not None:
+        ds = fluid.domain_settings
+        if ds.velocity_scale <= 0:
+            return None
+        k = [round(ds.velocity_scale * f, 6) for f in factor]
+        return {"velocity_grid": "velocity",
+                "velocity_scale": k[0] if k[0] == k[1] == k[2] else k}
+    vol = obj.data
+    grid = getattr(vol, "velocity_grid", "")
+    if not grid:
+        return None
+    scale = float(getattr(vol, "velocity_scale", 1.0))
+    if getattr(vol, "velocity_unit", "SECOND") == "FRAME":
+        # Cycles 3.4 moves FRAME velocities by v over the whole shutter, whatever its length.
+        length = ex.shutter[1] - ex.shutter[0]
+        scale = scale * ex.fps / length if length > 0 else 0
+    return {"velocity_grid": grid, "velocity_scale": round(scale, 6)} if scale > 0 else None

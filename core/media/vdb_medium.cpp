@@ -147,17 +147,26 @@ struct VdbMedium::Impl {
     Transform object_to_world;
     float max_shift_voxels = 0;
     bool blurred() const { return velocity.has_value() && max_shift_voxels > 0; }
-    // The point whose grids a lookup at p and shutter position `time` reads: p advected back by
-    // the velocity there over the sample's time offset from the frame.
+    // The point whose grids a lookup at p and shutter position `time` reads: p advected back over
+    // the sample's time offset from the frame by the velocity found where one step back leads
+    // (two semi-Lagrangian steps: the velocity at the time is estimated by advecting it too, as
+    // Kim and Ko's Eulerian motion blur and Cycles do; one step, the velocity at p, blurs a
+    // wind-blown plume visibly differently: BlenderAnimation.VelocityBlurOfAWindBlownPlume...).
+    // Both steps move p by at most the fastest velocity times the offset, which bounds the
+    // majorants' reach (measure_velocity).
     Vec3 advected(const Vec3& p, float time) const {
         if (!blurred()) return p;
         const float seconds = extra.shutter.frame_offset(time) / extra.fps;
         if (seconds == 0) return p;
-        const Vec3 q = velocity->world_to_index.point(p);
-        const openvdb::Vec3s v =
-            openvdb::tools::BoxSampler::sample(velocity_accessor(), openvdb::Vec3R(q.x, q.y, q.z));
-        return p -
-               object_to_world.vector(Vec3(v.x(), v.y(), v.z())) * (extra.velocity_scale * seconds);
+        const Vec3& k = extra.velocity_scale;
+        auto step = [&](const Vec3& at) {
+            const Vec3 q = velocity->world_to_index.point(at);
+            const openvdb::Vec3s v = openvdb::tools::BoxSampler::sample(
+                velocity_accessor(), openvdb::Vec3R(q.x, q.y, q.z));
+            return p -
+                   object_to_world.vector(Vec3(v.x() * k.x, v.y() * k.y, v.z() * k.z)) * seconds;
+        };
+        return step(step(p));
     }
     void measure_velocity();
     // The calling thread's accessor of the velocity grid, kept between calls (see sigma_t).
@@ -653,7 +662,8 @@ void VdbMedium::Impl::measure_velocity() {
     float vmax = 0;
     for (auto v = velocity->grid->tree().cbeginValueAll(); v; ++v) {
         const openvdb::Vec3s x = *v;
-        const float s = length(object_to_world.vector(Vec3(x.x(), x.y(), x.z())));
+        const Vec3& k = extra.velocity_scale;
+        const float s = length(object_to_world.vector(Vec3(x.x() * k.x, x.y() * k.y, x.z() * k.z)));
         if (!std::isfinite(s))
             throw std::runtime_error("velocity grid '" + extra.velocity +
                                      "' holds a non-finite value");
@@ -661,7 +671,7 @@ void VdbMedium::Impl::measure_velocity() {
     }
     const float seconds =
         std::max(std::fabs(extra.shutter.open), std::fabs(extra.shutter.close)) / extra.fps;
-    const float world = vmax * extra.velocity_scale * seconds;
+    const float world = vmax * seconds;
     // Longest image of a unit world vector in density voxels: at most the spectral norm of
     // world -> index's linear part A, bounded by the smaller of its Frobenius norm and the root
     // of the largest absolute row sum of A^T A (Gershgorin). Both bounds are safe; the second is

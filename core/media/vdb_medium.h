@@ -23,8 +23,11 @@ struct VdbExtraGrids {
     // Eulerian motion blur (docs/scene-format.md, "Motion blur"): every grid is read at the
     // point advected back by the sample's time, p - v(p) * velocity_scale * seconds, where v is
     // this vec3 grid in the file's own world units per second and seconds = frame offset / fps.
+    // velocity_scale multiplies each of the velocity's components (the file's axes): an
+    // exporter that stretches the grid per axis (a non-uniformly scaled fluid domain) undoes
+    // the stretch per axis.
     std::string velocity;
-    float velocity_scale = 1;
+    Vec3 velocity_scale{1, 1, 1};
     Shutter shutter; // frames relative to the frame
     float fps = 24;
 };

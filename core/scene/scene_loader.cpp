@@ -832,7 +832,11 @@ void Loader::read_object(const JsonNode& n) {
             if (m.has("color_premultiplied") && extra.color.empty())
                 m.at("color_premultiplied").fail("color_premultiplied goes with color_grid");
             extra.velocity = m.string_or("velocity_grid", "");
-            extra.velocity_scale = float(m.number_or("velocity_scale", 1, 0, 1e6));
+            {
+                // A number, or one per axis of the file (docs/scene-format.md, "vdb").
+                const Rgb k = m.color_or("velocity_scale", Rgb(1.0f), 0, 1e6);
+                extra.velocity_scale = Vec3(k[0], k[1], k[2]);
+            }
             if (m.has("velocity_scale") && extra.velocity.empty())
                 m.at("velocity_scale").fail("velocity_scale goes with velocity_grid");
             extra.shutter = scene_->settings.shutter;

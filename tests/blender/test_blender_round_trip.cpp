@@ -17,6 +17,7 @@
 #include <cmath>
 
 #include "core/io/exr_io.h"
+#include "tests/blender/blender_images.h"
 #include "tests/farm_processes.h" // protobuf before OpenImageIO, whose byte-swap macros it trips on
 #include "tests/test_support.h"
 
@@ -26,11 +27,6 @@ namespace umbra::test {
 namespace {
 
 const std::string kRoot = UMBRA_SOURCE_DIR;
-
-bool have_blender() {
-    std::string out;
-    return run_command("command -v blender >/dev/null 2>&1", &out) == 0;
-}
 
 // Luminance means of the frame and its four quadrants (top-left, top-right, bottom-left,
 // bottom-right), from the EXR part `part` ("" = the first).
@@ -126,36 +122,6 @@ TEST(BlenderRoundTrip, EverythingSkippedIsOneWarningLineNamingIt) {
         << out;
 }
 
-// An image's RGB planes, from part `part` of an EXR (the first when empty).
-struct Rgb {
-    int w = 0, h = 0;
-    std::vector<float> px; // w * h * 3
-    float lum(size_t i) const {
-        return 0.2126f * px[3 * i] + 0.7152f * px[3 * i + 1] + 0.0722f * px[3 * i + 2];
-    }
-};
-
-Rgb rgb_of(const std::string& path, const std::string& part = "") {
-    for (const ExrPartData& p : read_exr(path)) {
-        if (!part.empty() && p.name != part) continue;
-        const Image& img = p.image;
-        int ch[3] = {-1, -1, -1};
-        for (size_t c = 0; c < img.channel_names.size(); ++c) {
-            const char last = img.channel_names[c].back();
-            if (last == 'R') ch[0] = int(c);
-            if (last == 'G') ch[1] = int(c);
-            if (last == 'B') ch[2] = int(c);
-        }
-        Rgb out;
-        out.w = img.width, out.h = img.height;
-        const size_t nc = img.channel_names.size();
-        for (size_t i = 0; i < size_t(img.width) * size_t(img.height); ++i)
-            for (int c : ch) out.px.push_back(c < 0 ? 0.f : img.data[i * nc + size_t(c)]);
-        return out;
-    }
-    throw std::runtime_error(path + ": no part " + part);
-}
-
 // Mean luminance of an 8-bit PNG over the pixels of `mask`.
 double png_mean(const std::string& path, const std::vector<bool>& mask) {
     auto in = OIIO::ImageInput::open(path);
@@ -231,11 +197,11 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
 
     // The compositor's output is the layers' arithmetic (docs/compositing.md; the node group's
     // formula in blender/umbra_blender/compositor.py).
-    const Rgb main = rgb_of(frames + "0008.exr", "rgba");
-    const Rgb layer = rgb_of(frames + "0008.exr", "shadow_smoke");
-    const Rgb comp_main = rgb_of(work + "/comp_main.exr"),
-              removed = rgb_of(work + "/comp_removed.exr"),
-              tinted = rgb_of(work + "/comp_tinted.exr");
+    const RgbImage main = rgb_of(frames + "0008.exr", "rgba");
+    const RgbImage layer = rgb_of(frames + "0008.exr", "shadow_smoke");
+    const RgbImage comp_main = rgb_of(work + "/comp_main.exr"),
+                   removed = rgb_of(work + "/comp_removed.exr"),
+                   tinted = rgb_of(work + "/comp_tinted.exr");
     ASSERT_EQ(removed.w, main.w);
     ASSERT_EQ(removed.h, main.h);
     const float tint[3] = {0.25f, 0.45f, 1.0f};
@@ -277,7 +243,7 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
                           &out),
               0)
         << out;
-    const Rgb bare = rgb_of(dir + "/no_smoke.exr", "rgba");
+    const RgbImage bare = rgb_of(dir + "/no_smoke.exr", "rgba");
     const float sky = bare.lum(0); // the top-left pixel sees the sky
     double plume_main = 0, plume_removed = 0, plume_count = 0;
     for (size_t i = 0; i < n; ++i)
@@ -293,7 +259,7 @@ TEST(BlenderRoundTrip, ASmokeSimOnTheFarmComesBackAsCompositorLayers) {
     // over the domain box, Principled Volume units): frame 8 against Cycles at 256 samples.
     // Measured: frame +0.7%, plume -2.8%, shadow +3.0% (Umbra at 16 spp; Cycles ray-marches its
     // volumes). Before the grid was stretched over the domain box it sat half a cell off.
-    const Rgb cycles = rgb_of(dir + "/shot/cycles.0008.exr");
+    const RgbImage cycles = rgb_of(dir + "/shot/cycles.0008.exr");
     ASSERT_EQ(cycles.w, main.w);
     double sums[3][2] = {{0, 0}, {0, 0}, {0, 0}};
     for (size_t i = 0; i < n; ++i) {

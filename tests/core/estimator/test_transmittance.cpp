@@ -182,12 +182,12 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
     }
     VdbExtraGrids extra;
     extra.velocity = "vel";
-    extra.velocity_scale = 1;
+    extra.velocity_scale = Vec3(1.0f);
     extra.shutter = {-0.5f, 0.5f};
     extra.fps = 24;
     // Scale 1 moves lookups up to ~9 voxels (majorant cells dilated whole, dense only: bricks
     // refuse it); 0.2 by ~2 (each voxel's reach grown by the shift, dense and bricks).
-    extra.velocity_scale = 1;
+    extra.velocity_scale = Vec3(1.0f);
     VdbMedium::force_sparse_majorants(true);
     try {
         const VdbMedium refused(path, "density", 3.0f, Transform(), extra);
@@ -198,7 +198,7 @@ TEST(Transmittance, VelocityBlurredMajorantsBoundTheAdvectedDensity) {
     }
     VdbMedium::force_sparse_majorants(false);
     for (const auto& [scale, sparse] : {std::pair{1.0f, false}, {0.2f, false}, {0.2f, true}}) {
-        extra.velocity_scale = scale;
+        extra.velocity_scale = Vec3(scale);
         VdbMedium::force_sparse_majorants(sparse);
         const VdbMedium vdb(path, "density", 3.0f, Transform::rotate(20, {1, 0, 1}), extra);
         VdbMedium::force_sparse_majorants(false);
