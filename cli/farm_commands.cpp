@@ -27,7 +27,7 @@ struct FarmArgs {
     std::string coordinator = "127.0.0.1:7878";
     std::string scene, output, frames, resolution, casters, job, dir;
     bool casters_given = false, wait = false, quiet = false, shared = false, no_preview = false;
-    int spp = 0, tile = 64, priority = 0, sample_splits = 1;
+    int spp = 0, tile = 64, priority = 0, sample_splits = 1, frame_step = 0;
     long long seed = -1;
     // Security (docs/farm.md): the coordinator's token and TLS files.
     std::string token_file, tls_ca, tls_cert, tls_key, tls_server_name;
@@ -114,6 +114,7 @@ int run_submit(const FarmArgs& a) {
     spec.seed = a.seed;
     spec.priority = a.priority;
     spec.sample_splits = a.sample_splits;
+    spec.frame_step = a.frame_step;
     spec.output = a.output;
     if (a.casters_given) spec.override_casters = true, spec.casters = split_names(a.casters);
     if (!a.resolution.empty() && !parse_resolution(a.resolution, &spec.width, &spec.height))
@@ -132,7 +133,7 @@ int run_submit(const FarmArgs& a) {
         const std::unique_ptr<Scene> scene = load_scene(a.scene, {}, lo);
         JobSpec resolved = spec;
         resolve_job_spec(resolved, scene->frames);
-        files = list_scene_assets(a.scene, resolved.first_frame, resolved.last_frame, !a.shared);
+        files = list_scene_assets(a.scene, resolved.frames(), !a.shared);
     } catch (const std::exception& e) {
         return fail(e.what());
     }
@@ -398,6 +399,10 @@ void add_farm_commands(CLI::App& app) {
                      "frame number")
         ->required();
     submit->add_option("--frames", a->frames, "F or A-B (default: the scene's render.frames)");
+    submit
+        ->add_option("--frame-step", a->frame_step,
+                     "Every Nth frame of the range (default: the scene's render.frame_step)")
+        ->check(CLI::Range(1, 1000000));
     submit->add_option("--resolution", a->resolution, "WxH (overrides the scene)");
     submit->add_option("--spp", a->spp, "Samples per pixel")->check(CLI::Range(1, 1 << 20));
     submit->add_option("--tile", a->tile, "Tile size in pixels")->check(CLI::Range(1, 16384));

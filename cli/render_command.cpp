@@ -27,6 +27,7 @@ struct RenderArgs {
     bool quiet = false;
     bool no_preview = false;
     std::string casters, frames;
+    int frame_step = 0;
     bool casters_given = false;
     std::vector<std::string> remove, black;
 };
@@ -82,6 +83,7 @@ int run_render(const RenderArgs& a) {
             return 2;
         }
     }
+    spec.frame_step = a.frame_step;
     spec.output = a.output;
     if (spec.output.empty()) spec.output = std::filesystem::path(a.scene).stem().string() + ".exr";
     spec.remove = a.remove;
@@ -95,7 +97,7 @@ int run_render(const RenderArgs& a) {
         scene = load_job_frame(a.scene, spec, spec.first_frame, nullptr, int(threads), false);
         resolve_job_spec(spec, scene->frames);
         if (spec.last_frame > spec.first_frame)
-            list_scene_assets(a.scene, spec.first_frame, spec.last_frame, false);
+            list_scene_assets(a.scene, spec.frames(), false);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra: error: %s\n", e.what());
         return 2;
@@ -108,13 +110,15 @@ int run_render(const RenderArgs& a) {
             return 2;
         }
     }
-    const int nframes = spec.last_frame - spec.first_frame + 1;
+    const int nframes = int(spec.frame_count());
+    const std::string every =
+        spec.frame_step > 1 ? ", every " + std::to_string(spec.frame_step) + "th" : "";
     if (!a.quiet)
         std::fprintf(stderr,
-                     "umbra: rendering %s: %d frame%s (%d-%d), %dx%d, %d spp, %u threads, %dpx "
+                     "umbra: rendering %s: %d frame%s (%d-%d%s), %dx%d, %d spp, %u threads, %dpx "
                      "tiles, %d casters, %d layers\n",
                      a.scene.c_str(), nframes, nframes == 1 ? "" : "s", spec.first_frame,
-                     spec.last_frame, scene->camera.width, scene->camera.height,
+                     spec.last_frame, every.c_str(), scene->camera.width, scene->camera.height,
                      scene->settings.spp, threads, a.tile, int(scene->shadow_layers.casters.size()),
                      scene->layer_layout.num_layers());
     Progress progress("render", a.quiet);
@@ -186,6 +190,9 @@ void add_render_command(CLI::App& app) {
                     "SCENE_NAME.exr)");
     cmd->add_option("--frames", args->frames,
                     "Frames to render: F or A-B (default: the scene's render.frames, else 1)");
+    cmd->add_option("--frame-step", args->frame_step,
+                    "Render every Nth frame of the range (default: the scene's render.frame_step)")
+        ->check(CLI::Range(1, 1000000));
     cmd->add_option("--spp", args->spp, "Samples per pixel (overrides the scene)")
         ->check(CLI::Range(1, 1 << 20));
     cmd->add_option("--resolution", args->resolution, "Resolution WxH (overrides the scene)");

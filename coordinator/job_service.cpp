@@ -224,13 +224,13 @@ private:
             {o.validate_max_memory_mb, o.validate_max_cpu_seconds, o.validate_timeout_seconds});
         if (!verdict.ok) return bad(verdict.error);
         spec = verdict.spec;
-        if (int64_t(spec.last_frame) - spec.first_frame + 1 > kMaxFrames)
+        const int64_t frame_count = spec.frame_count();
+        if (frame_count > kMaxFrames)
             return bad("frames " + std::to_string(spec.first_frame) + "-" +
                        std::to_string(spec.last_frame) + ": a job renders at most " +
                        std::to_string(kMaxFrames) + " frames");
         const std::vector<TileTask> tasks = job_frame_tasks(spec.first_frame, verdict.window, spec);
-        const int64_t total_tasks =
-            int64_t(tasks.size()) * (int64_t(spec.last_frame) - spec.first_frame + 1);
+        const int64_t total_tasks = int64_t(tasks.size()) * frame_count;
         if (total_tasks > kMaxTasks)
             return bad(std::to_string(total_tasks) +
                        " tile tasks (frames x tiles x sample "
@@ -239,7 +239,7 @@ private:
         if (std::string why = output_root_problem(); !why.empty())
             return Status(StatusCode::FAILED_PRECONDITION, why);
         std::vector<NewFrame> frames;
-        for (int f = spec.first_frame; f <= spec.last_frame; ++f) {
+        for (const int f : spec.frames()) {
             NewFrame nf;
             nf.frame = f;
             nf.output = fs::path(frame_output_path(spec.output, f)).lexically_normal().string();

@@ -30,6 +30,7 @@ using nlohmann::json;
 json spec_to_json(const JobSpec& s) {
     return {{"first_frame", s.first_frame},
             {"last_frame", s.last_frame},
+            {"frame_step", s.frame_step},
             {"width", s.width},
             {"height", s.height},
             {"spp", s.spp},
@@ -48,6 +49,7 @@ JobSpec spec_from_json(const json& j) {
     JobSpec s;
     s.first_frame = j.at("first_frame");
     s.last_frame = j.at("last_frame");
+    s.frame_step = j.at("frame_step");
     s.width = j.at("width");
     s.height = j.at("height");
     s.spp = j.at("spp");
@@ -121,8 +123,8 @@ SubmissionVerdict check_submission(const SubmissionCheck& c,
         const std::unique_ptr<Scene> first = load_job_frame(
             c.scene_path, spec, spec.first_frame, map, 1, false, c.display_name, on_asset);
         resolve_job_spec(spec, first->frames);
-        const std::vector<SceneAsset> used = list_scene_assets(
-            c.scene_path, spec.first_frame, spec.last_frame, !!map, map, c.display_name);
+        const std::vector<SceneAsset> used =
+            list_scene_assets(c.scene_path, spec.frames(), !!map, map, c.display_name);
         if (!map) {
             // Read in place: a symlink must not lead out of the allowed folder.
             if (!is_inside(c.shared_root, c.scene_path))

@@ -322,7 +322,7 @@ private:
             cache_.ensure(scene_asset->sha256(), scene_asset->size(),
                           [this](auto& sha, auto& sink) { return fetch_blob(sha, sink); });
         for (const SceneAsset& a :
-             list_scene_assets(scene_path, frame, frame, true, &all, lease.scene()))
+             list_scene_assets(scene_path, {frame}, true, &all, lease.scene()))
             names.insert(a.name);
         return names;
     }

@@ -954,7 +954,7 @@ class Exporter:
         names = []
         for k in range(self.steps):
             names.append(series.step_pattern(k))
-        for f in range(self.first, self.last + 1):  # every frame needs its files (assets)
+        for f in self.frame_list:  # every frame rendered needs its files (assets)
             by_step = steps.get(f, {}) if f in self.present.get(key, ()) else {}
             for k in range(self.steps):
                 digest, write = by_step.get(k, (None, None))
@@ -1040,7 +1040,7 @@ class FileSeries:
                 self.store.put_file("%s.%s" % (self.name, self.ext), self.first[0], self.first[1])
             return "assets/%s.%s" % (self.name, self.ext)
         have = sorted(self.written)
-        for f in range(frames[0], frames[-1] + 1):
+        for f in frames:
             if f not in self.written:
                 near = min(have, key=lambda g: abs(g - f))
                 self.store.link(self._path(near), self._path(f))

@@ -1,5 +1,6 @@
 #include "core/job/job_spec.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
@@ -39,7 +40,17 @@ bool parse_resolution(const std::string& s, int* w, int* h) {
     return true;
 }
 
+std::vector<int> JobSpec::frames() const {
+    std::vector<int> out;
+    for (long long f = first_frame; f <= last_frame; f += std::max(1, frame_step))
+        out.push_back(int(f));
+    return out;
+}
+
 void resolve_job_spec(JobSpec& spec, const FrameRange& range) {
+    if (spec.frame_step == 0) spec.frame_step = range.step;
+    if (spec.frame_step < 1 || spec.frame_step > 1000000)
+        throw std::invalid_argument("frame_step: must be 1..1000000");
     if (spec.first_frame == JobSpec::kSceneFrames) spec.first_frame = range.first;
     if (spec.last_frame == JobSpec::kSceneFrames)
         spec.last_frame = range.declared ? range.last : spec.first_frame;
@@ -58,10 +69,10 @@ void resolve_job_spec(JobSpec& spec, const FrameRange& range) {
         (spec.width == 0) != (spec.height == 0))
         throw std::invalid_argument("resolution: expected WxH with 1 <= W, H <= 16384");
     if (spec.output.empty()) throw std::invalid_argument("output: no output path given");
-    if (spec.last_frame > spec.first_frame && !has_frame_pattern(spec.output))
+    if (spec.frame_count() > 1 && !has_frame_pattern(spec.output))
         throw std::invalid_argument(
             "output: '" + spec.output + "' has no #### for the frame number, but the job renders " +
-            std::to_string(spec.last_frame - spec.first_frame + 1) + " frames");
+            std::to_string(spec.frame_count()) + " frames");
 }
 
 std::string frame_output_path(const std::string& pattern, int frame) {

@@ -2,6 +2,7 @@
 // What a user asks of a render, locally or on the farm: which scene, which frames, the overrides
 // of the scene's settings, how the frames are cut into tasks and where the EXRs go. The same
 // spec drives `umbra render` and a farm job, so both build exactly the same tasks.
+#include <algorithm>
 #include <functional>
 #include <memory>
 #include <string>
@@ -15,6 +16,14 @@ namespace umbra {
 struct JobSpec {
     static constexpr int kSceneFrames = INT32_MIN; // first/last: take the scene's range
     int first_frame = kSceneFrames, last_frame = kSceneFrames;
+    int frame_step = 0; // every frame_step-th frame from first_frame; 0: the scene's (1 without)
+    // The frames a resolved spec renders: first_frame, first_frame + frame_step, ... <= last.
+    std::vector<int> frames() const;
+    long long frame_count() const {
+        return last_frame < first_frame
+                   ? 0
+                   : (static_cast<long long>(last_frame) - first_frame) / std::max(1, frame_step) + 1;
+    }
     int width = 0, height = 0; // 0: the scene's resolution
     int spp = 0;               // 0: the scene's
     long long seed = -1;       // < 0: the scene's

@@ -14,7 +14,7 @@ namespace umbra {
 void run_local_job(const std::string& scene_path, const JobSpec& spec, int threads,
                    const LocalJobHooks& hooks, std::unique_ptr<Scene> first) {
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-    for (int frame = spec.first_frame; frame <= spec.last_frame; ++frame) {
+    for (const int frame : spec.frames()) {
         const auto start = std::chrono::steady_clock::now();
         std::unique_ptr<Scene> scene;
         if (first && first->frame == frame) {

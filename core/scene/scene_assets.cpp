@@ -30,8 +30,8 @@ std::string job_asset_name(const std::string& scene_name, const std::string& wri
     return (fs::path(scene_name).parent_path() / fs::path(written)).lexically_normal().string();
 }
 
-std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int first, int last,
-                                          bool portable,
+std::vector<SceneAsset> list_scene_assets(const std::string& scene_path,
+                                          const std::vector<int>& frames, bool portable,
                                           const std::map<std::string, std::string>* available,
                                           const std::string& display_name) {
     const std::string shown = display_name.empty() ? scene_path : display_name;
@@ -45,7 +45,7 @@ std::vector<SceneAsset> list_scene_assets(const std::string& scene_path, int fir
         const JsonNode n(value, p, shown);
         const std::string pattern = value.get<std::string>();
         const bool per_frame = has_frame_pattern(pattern);
-        for (int f = per_frame ? first : 0; f <= (per_frame ? last : 0); ++f) {
+        for (const int f : per_frame ? frames : std::vector<int>{0}) {
             const std::string name =
                 fs::path(per_frame ? expand_frame_pattern(pattern, f) : pattern)
                     .lexically_normal()

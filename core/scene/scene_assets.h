@@ -19,8 +19,9 @@ struct SceneAsset {
 // instead of on disk, by job_asset_name(display_name, name), and a name that leaves the job's
 // root is refused; `display_name` is then the scene's own job name, and names it in messages.
 // The returned names are job names when `available` is given, otherwise as written.
+// Per-frame names (`#` patterns) are listed for each of `frames`.
 std::vector<SceneAsset>
-list_scene_assets(const std::string& scene_path, int first_frame, int last_frame, bool portable,
+list_scene_assets(const std::string& scene_path, const std::vector<int>& frames, bool portable,
                   const std::map<std::string, std::string>* available = nullptr,
                   const std::string& display_name = "");
 

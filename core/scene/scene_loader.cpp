@@ -175,7 +175,7 @@ Transform Loader::read_transform(const JsonNode& n) {
 
 void Loader::read_render(const JsonNode& n) {
     n.allow({"resolution", "spp", "max_depth", "rr_depth", "rr_threshold", "seed", "filter", "crop",
-             "frames", "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps",
+             "frames", "frame_step", "direct_lighting", "texture_cache_mb", "shutter", "motion_steps", "fps",
              "light_selection", "area_light_sampling", "sobol_dimensions", "medium_light_sampling",
              "control_extinction"});
     RenderSettings& s = scene_->settings;

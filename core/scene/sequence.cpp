@@ -161,6 +161,9 @@ FrameRange read_frame_range(const json& doc, const std::string& file) {
     r.first = n[0].integer(-1000000, 1000000);
     r.last = n[1].integer(r.first, 1000000);
     r.declared = true;
+    if (doc.at("render").contains("frame_step"))
+        r.step = JsonNode(doc.at("render").at("frame_step"), "render.frame_step", file)
+                     .integer(1, 1000000);
     return r;
 }
 

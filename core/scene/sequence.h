@@ -10,6 +10,7 @@ namespace umbra {
 
 struct FrameRange {
     int first = 1, last = 1;
+    int step = 1;          // render.frame_step: a sequence renders first, first + step, ...
     bool declared = false; // false: the scene has no `render.frames`; any frame is allowed
     int count() const { return last - first + 1; }
 };

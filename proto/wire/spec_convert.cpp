@@ -5,6 +5,7 @@ namespace umbra::wire {
 JobSpec from_proto(const v1::JobSpec& p) {
     JobSpec s;
     if (!p.frames_from_scene()) s.first_frame = p.first_frame(), s.last_frame = p.last_frame();
+    s.frame_step = p.frame_step();
     s.width = p.width(), s.height = p.height();
     s.spp = p.spp();
     s.seed = p.seed();
@@ -27,6 +28,7 @@ v1::JobSpec to_proto(const JobSpec& s) {
         p.set_first_frame(s.first_frame);
         p.set_last_frame(s.last_frame);
     }
+    p.set_frame_step(s.frame_step);
     p.set_width(s.width), p.set_height(s.height);
     p.set_spp(s.spp);
     p.set_seed(s.seed);

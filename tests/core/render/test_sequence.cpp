@@ -6,8 +6,11 @@
 #include "core/job/job_spec.h"
 #include "core/job/local_job.h"
 #include "core/render/render_tile.h"
+#include <filesystem>
+
 #include "core/scene/scene_assets.h"
 #include "core/scene/sequence.h"
+#include "proto/wire/spec_convert.h"
 #include "tests/test_support.h"
 
 namespace umbra::test {
@@ -100,9 +103,9 @@ TEST(Sequence, PerFrameAssetsAreListedAndMissingOnesNamed) {
       "objects": [{"name": "m", "shape": {"type": "mesh", "file": "m.####.obj"},
                    "material": {"type": "diffuse"}}],
       "lights": [{"type": "point", "position": [0, 0, 2], "intensity": 1}]})");
-    EXPECT_EQ(list_scene_assets(path, 1, 2, true).size(), 2u);
+    EXPECT_EQ(list_scene_assets(path, {1, 2}, true).size(), 2u);
     try {
-        list_scene_assets(path, 1, 3, true);
+        list_scene_assets(path, {1, 2, 3}, true);
         FAIL() << "missing frame 3 not noticed";
     } catch (const SceneError& e) {
         EXPECT_NE(std::string(e.what()).find("objects[0].shape.file: file not found"),
@@ -113,6 +116,44 @@ TEST(Sequence, PerFrameAssetsAreListedAndMissingOnesNamed) {
     EXPECT_EQ(asset_name_problem("../etc/passwd"), "'../etc/passwd' leaves the scene's folder");
     EXPECT_FALSE(asset_name_problem("/etc/passwd").empty());
     EXPECT_TRUE(asset_name_problem("a/../b.vdb").empty());
+}
+
+// render.frame_step (Blender's Frame Step): every Nth frame of the range, and only those
+// frames' files are needed; --frame-step (JobSpec::frame_step) overrides it.
+TEST(Sequence, AFrameStepRendersEveryNthFrameAndNeedsOnlyTheirFiles) {
+    const std::string dir = make_temp_dir("seq_step");
+    for (const char* f : {"m.0001.obj", "m.0003.obj", "m.0005.obj"})
+        write_file(dir, f, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    const std::string path = write_file(dir, "s.json", R"({
+      "render": {"frames": [1, 5], "frame_step": 2, "resolution": [8, 8], "spp": 1},
+      "camera": {"eye": [0, 0, 3], "target": [0, 0, 0]},
+      "objects": [{"name": "m", "shape": {"type": "mesh", "file": "m.####.obj"},
+                   "material": {"type": "diffuse"}}],
+      "lights": [{"type": "point", "position": [0, 0, 2], "intensity": 1}]})");
+    JobSpec spec;
+    spec.output = dir + "/f.####.exr";
+    resolve_job_spec(spec, load_scene(path)->frames);
+    EXPECT_EQ(spec.frame_step, 2);
+    EXPECT_EQ(spec.frames(), (std::vector<int>{1, 3, 5}));
+    EXPECT_EQ(spec.frame_count(), 3);
+    EXPECT_EQ(list_scene_assets(path, spec.frames(), true).size(), 3u) << "frames 2 and 4 unused";
+    run_local_job(path, spec, 1);
+    for (int f : {1, 3, 5})
+        EXPECT_TRUE(std::filesystem::exists(dir + "/f.000" + std::to_string(f) + ".exr")) << f;
+    for (int f : {2, 4})
+        EXPECT_FALSE(std::filesystem::exists(dir + "/f.000" + std::to_string(f) + ".exr")) << f;
+    JobSpec every;
+    every.frame_step = 1;
+    every.output = dir + "/g.####.exr";
+    resolve_job_spec(every, load_scene(path)->frames);
+    EXPECT_EQ(every.frame_count(), 5);
+    EXPECT_THROW(list_scene_assets(path, every.frames(), true), SceneError) << "m.0002.obj";
+    const JobSpec back = wire::from_proto(wire::to_proto(spec));
+    EXPECT_EQ(back.frame_step, 2) << "the step goes to the farm";
+    JobSpec bad;
+    bad.frame_step = -1;
+    bad.output = "x.####.exr";
+    EXPECT_THROW(resolve_job_spec(bad, load_scene(path)->frames), std::invalid_argument);
 }
 
 TEST(JobPath, ParallelTileIsBitIdenticalToOneThread) {
