@@ -60,6 +60,18 @@ def frame_digits(pattern_width, frame):
     return ("-%0*d" % (pattern_width, -frame)) if frame < 0 else ("%0*d" % (pattern_width, frame))
 
 
+def frame_list_text(frames):
+    """[1, 2, 3, 7] -> "frames 1-3, 7"."""
+    runs = []
+    for f in frames:
+        if runs and f == runs[-1][1] + 1:
+            runs[-1][1] = f
+        else:
+            runs.append([f, f])
+    text = ", ".join("%d" % a if a == b else "%d-%d" % (a, b) for a, b in runs)
+    return ("frame " if len(frames) == 1 else "frames ") + text
+
+
 def sanitized(name):
     return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name) or "object"
 
@@ -104,6 +116,10 @@ class Exporter:
         line = "%s: %s" % (obj_name, what)
         if line not in self.warnings:
             self.warnings.append(line)
+
+    def warn_on_frame(self, obj_name, what):
+        """A warning that may hold on many frames: one line, naming them ("%s" in `what`)."""
+        self.frame_warnings.setdefault((obj_name, what), set()).add(self.frame)
 
     def name_for(self, key, base):
         """The Umbra name of an entity, the same on every frame."""
@@ -402,7 +418,7 @@ class Exporter:
             self.warn(name, "%s object without a mesh result; skipped" % obj.type)
             return
         if abs(matrix.determinant()) < 1e-18:
-            self.warn(name, "scaled to zero on frame %d; hidden there" % self.frame)
+            self.warn_on_frame(name, "scaled to zero on %s: hidden there")
             return
         slots = sorted(data.slots)
         for slot in slots:
@@ -486,8 +502,8 @@ class Exporter:
             self.dirty.add(name)  # the next frame extracts (and welds) its own mesh again
             self.last_data.pop(name, None)
             if data is None or data.topology != frame_data.topology or not data.slots:
-                self.warn(name, "its topology changes within the shutter on frame %d: no "
-                          "deformation blur there" % self.frame)
+                self.warn_on_frame(name, "its topology changes within the shutter on %s: no "
+                                   "deformation blur there")
                 data = frame_data
             self.step_data[name] = data
         else:
@@ -550,14 +566,13 @@ class Exporter:
         name = obj.original.name
         c = light.color
         key = ("light", name)
-        uname = self.name_for(key, name)
         pos = to_umbra(matrix.to_translation())
         axis = (matrix.to_3x3() @ mathutils.Vector((0, 0, -1))).normalized()
         if light.type in ("POINT", "SPOT"):
             # Cycles 3.4: radiance P C / (4 pi * pi r^2) over a disk of radius r facing the
             # shading point, i.e. intensity P C / (4 pi) whatever r.
             k = light.energy / (4 * math.pi)
-            entry = {"name": uname, "position": pos, "intensity": [c[0] * k, c[1] * k, c[2] * k]}
+            entry = {"name": self.name_for(key, name), "position": pos, "intensity": [c[0] * k, c[1] * k, c[2] * k]}
             if light.shadow_soft_size > 0:
                 self.warn(name, "light radius %.3g exported as a point (sharp shadows)"
                           % light.shadow_soft_size)
@@ -571,7 +586,8 @@ class Exporter:
                 entry["blender_blend"] = round(light.spot_blend, 6)
             self.light_on_frame(key, entry)
         elif light.type == "SUN":
-            entry = {"name": uname, "type": "directional", "direction": to_umbra(axis),
+            entry = {"name": self.name_for(key, name), "type": "directional",
+                     "direction": to_umbra(axis),
                      "irradiance": [c[0] * light.energy, c[1] * light.energy, c[2] * light.energy],
                      "angle": round(math.degrees(light.angle), 6)}
             self.light_on_frame(key, entry)
@@ -586,7 +602,7 @@ class Exporter:
             ay = matrix.to_3x3() @ mathutils.Vector((0, sy, 0))
             area = ax.length * ay.length * (math.pi / 4 if round_shape else 1)
             if area <= 0:
-                self.warn(name, "area light of zero size on frame %d; hidden there" % self.frame)
+                self.warn_on_frame(name, "area light of zero size on %s: hidden there")
                 return
             k = light.energy / (4 * area)
             if light.spread < math.pi - 1e-4:
@@ -646,12 +662,14 @@ class Exporter:
              "fov": round(math.degrees(2 * math.atan(tan_half)), 6)}
         if abs(d.shift_x) > 1e-6 or abs(d.shift_y) > 1e-6:
             self.warn(cam.original.name, "lens shift is not supported; exported centred")
-        if d.dof.use_dof:
-            dist = d.dof.focus_distance
-            if d.dof.focus_object is not None:
-                dist = abs(forward.dot(d.dof.focus_object.matrix_world.to_translation() - eye))
-            c["lens_radius"] = d.lens * 1e-3 / (2 * max(d.dof.aperture_fstop, 1e-5))
-            c["focus_distance"] = max(dist, 1e-6)
+        # Written with depth of field off too (a lens of radius 0), so that cameras switched by
+        # markers, or a keyed depth of field, keep one structure that keyframes can hold.
+        dist = d.dof.focus_distance
+        if d.dof.focus_object is not None:
+            dist = abs(forward.dot(d.dof.focus_object.matrix_world.to_translation() - eye))
+        c["lens_radius"] = (d.lens * 1e-3 / (2 * max(d.dof.aperture_fstop, 1e-5))
+                            if d.dof.use_dof else 0.0)
+        c["focus_distance"] = max(dist, 1e-6)
         return c
 
     def max_depth(self):
@@ -788,7 +806,8 @@ class Exporter:
         for mname, m in self.materials.items():
             self.material_order.setdefault(mname, len(self.material_order))
             self.tracks.record(("material", mname), self.frame, m)
-        env = self.world(depsgraph.scene.world)
+        # The evaluated world: its animated values (the original holds the file's).
+        env = self.world(depsgraph.scene_eval.world)
         if env is not None:
             self.light_on_frame(("world",), env)
         cam = self.active_camera(self.frame)
@@ -820,6 +839,7 @@ class Exporter:
         self.saved = {}
         self.frame_camera = None
         self.grid_keys = set()
+        self.frame_warnings = {}  # (object, what with a %s for the frames) -> frames
         self.flagged = set()
         self.last_data = {}
         self.step_data = {}
@@ -844,6 +864,8 @@ class Exporter:
                     self.step_motion(depsgraph, k, t)
                     self.previous_step = self.next_previous
         self.has_media = any(k[0] == "medium" for k in self.objects)
+        for (owner, what), frames in self.frame_warnings.items():
+            self.warn(owner, what % frame_list_text(sorted(frames)))
         return self.document()
     # ---- the document ---------------------------------------------------------------------
     def held_samples(self, key, fields):

@@ -5,12 +5,13 @@ view, no denoising, diffuse materials so that the comparison sees placement, not
   blender -b --python tests/blender/animated_shot.py -- OUT_DIR [SAMPLES] [BLUR] [FRAMES]
 
 BLUR: none (default), center or start: motion blur with a 0.5 shutter centred on the frame or
-starting on it. FRAMES: A-B, the frames Cycles renders (default 1-12; 0 renders none).
+starting on it; cut: no blur, and timeline markers cut to a second camera on frame 7. FRAMES: A-B, the frames Cycles renders (default 1-12; 0 renders none).
 
 Over frames 1-12: the camera dollies in and its focal length goes from 35 to 45 mm; the cube
 "slider" (in "Umbra Casters") slides 4 m along +X and turns 90 degrees about Z, a sphere
 "rider" is parented to it and a small bright emissive "marker" rides on top; the point light
-"lamp" has keyed power; a cylinder "bender" is bent by a two-bone armature; "blinker" is hidden
+"lamp" has keyed power, the spot "spot" a keyed cone and blend, the area light "panel" a keyed
+size and power, the sun a keyed angle, the world a keyed strength and the floor a keyed colour; a cylinder "bender" is bent by a two-bone armature; "blinker" is hidden
 from the render on frames 5-8; 50 particles of an icosphere stand on a pad.
 """
 import math
@@ -48,7 +49,7 @@ scene.render.threads_mode = "FIXED"
 scene.render.threads = 2
 scene.frame_start, scene.frame_end = 1, 12
 scene.render.fps = 24
-if blur != "none":
+if blur in ("center", "start"):
     scene.render.use_motion_blur = True
     scene.render.motion_blur_shutter = 0.5
     c.motion_blur_position = "CENTER" if blur == "center" else "START"
@@ -199,18 +200,52 @@ def light(kind, name, location, rotation, energy, **kw):
     return o
 
 
-light("SUN", "sun", (0, 0, 10), (math.radians(35), math.radians(15), math.radians(40)), 2.0)
+sun = light("SUN", "sun", (0, 0, 10), (math.radians(35), math.radians(15), math.radians(40)), 2.0)
+key(sun, "angle", 1, math.radians(1), data=sun.data)
+key(sun, "angle", 12, math.radians(8), data=sun.data)
+linear(sun.data)
 lamp = light("POINT", "lamp", (0.5, -1.5, 3.0), (0, 0, 0), 150, shadow_soft_size=0)
 key(lamp, "energy", 1, 150.0, data=lamp.data)
 key(lamp, "energy", 12, 900.0, data=lamp.data)
 linear(lamp.data)
+# A spot whose cone and blend open, and an area light that grows and dims, both moving.
+spot = light("SPOT", "spot", (-3.0, 2.5, 3.5), (math.radians(40), 0, math.radians(-140)), 300,
+             shadow_soft_size=0, spot_size=math.radians(30), spot_blend=0.1)
+key(spot, "spot_size", 1, math.radians(30), data=spot.data)
+key(spot, "spot_size", 12, math.radians(70), data=spot.data)
+key(spot, "spot_blend", 1, 0.1, data=spot.data)
+key(spot, "spot_blend", 12, 0.6, data=spot.data)
+key(spot, "location", 1, (-3.0, 2.5, 3.5))
+key(spot, "location", 12, (-1.0, 2.5, 3.5))
+linear(spot)
+linear(spot.data)
+area = light("AREA", "panel", (2.5, 2.5, 2.5), (math.radians(-45), 0, math.radians(30)), 200,
+             shape="RECTANGLE", size=0.5, size_y=0.3)
+key(area, "size", 1, 0.5, data=area.data)
+key(area, "size", 12, 1.5, data=area.data)
+key(area, "energy", 1, 200.0, data=area.data)
+key(area, "energy", 12, 80.0, data=area.data)
+key(area, "location", 1, (2.5, 2.5, 2.5))
+key(area, "location", 12, (3.5, 1.5, 2.5))
+linear(area)
+linear(area.data)
 
 world = bpy.data.worlds.new("world")
 world.use_nodes = True
 bg = world.node_tree.nodes["Background"]
 bg.inputs["Color"].default_value = (0.3, 0.35, 0.45, 1)
 bg.inputs["Strength"].default_value = 0.5
+bg.inputs["Strength"].keyframe_insert("default_value", frame=1)
+bg.inputs["Strength"].default_value = 0.2
+bg.inputs["Strength"].keyframe_insert("default_value", frame=12)
+linear(world.node_tree)
 scene.world = world
+# The floor's colour is keyed too (an animated material input).
+fc = floor.data.materials[0].node_tree.nodes["Diffuse BSDF"].inputs["Color"]
+fc.keyframe_insert("default_value", frame=1)
+fc.default_value = (0.7, 0.55, 0.4, 1)
+fc.keyframe_insert("default_value", frame=12)
+linear(floor.data.materials[0].node_tree)
 
 cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
 scene.collection.objects.link(cam)
@@ -228,6 +263,19 @@ key(cam, "lens", 1, 35.0, data=cam.data)
 key(cam, "lens", 12, 45.0, data=cam.data)
 linear(cam)
 linear(cam.data)
+
+if blur == "cut":
+    # A cut: timeline markers switch to a second camera, looking from the other side, on frame 7.
+    cam2 = bpy.data.objects.new("camera2", bpy.data.cameras.new("camera2"))
+    scene.collection.objects.link(cam2)
+    cam2.location = (-6.0, 6.5, 4.0)
+    cam2.data.lens = 28
+    aim2 = cam2.constraints.new("TRACK_TO")
+    aim2.target = target
+    aim2.track_axis = "TRACK_NEGATIVE_Z"
+    aim2.up_axis = "UP_Y"
+    scene.timeline_markers.new("A", frame=1).camera = cam
+    scene.timeline_markers.new("B", frame=7).camera = cam2
 
 bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "shot.blend"))
 if frames != "0":

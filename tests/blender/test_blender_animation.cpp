@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/blender/blender_images.h"
+#include "tests/farm_processes.h" // protobuf before anything that includes OpenImageIO
 #include "tests/test_support.h"
 
 namespace umbra::test {
@@ -113,6 +114,41 @@ TEST(BlenderAnimation, EveryFrameIsWhereCyclesPutsIt) {
     // The slider crosses the frame to the right; its shadow goes with it.
     ASSERT_GT(marker_x[1] - marker_x[0], 20);
     EXPECT_GT(layer_x[1] - layer_x[0], 0.5 * (marker_x[1] - marker_x[0]));
+}
+
+// Timeline markers cut to a second camera on frame 7: frames 6 and 7 are each seen from their own
+// camera, as Cycles sees them.
+TEST(BlenderAnimation, ACameraCutByTimelineMarkersIsWhereCyclesPutsIt) {
+    ASSERT_TRUE(have_blender()) << "Debian's blender is missing (deploy/install-deps.sh)";
+    const std::string dir = make_temp_dir("blender_animation_cut");
+    const std::string exported = make_shot(dir, "cut", "6-7", 256);
+    EXPECT_EQ(exported.find("warning"), std::string::npos) << exported;
+    render_umbra(dir + "/umbra/scene.json", "6-7", 512, dir + "/umbra.####.exr");
+    std::vector<double> blocks[2];
+    for (int f = 6; f <= 7; ++f) {
+        const RgbImage u = rgb_of(frame_file(dir + "/umbra.####.exr", f), "rgba");
+        const RgbImage c = rgb_of(frame_file(dir + "/cycles.####.exr", f));
+        const std::vector<double> bu = block_means(u), bc = block_means(c);
+        double block = 0;
+        for (size_t b = 0; b < bu.size(); ++b)
+            block = std::max(block, std::fabs(bu[b] / bc[b] - 1));
+        const Centroid mu = bright_centroid(u, 5), mc = bright_centroid(c, 5);
+        const double off = std::hypot(mu.x - mc.x, mu.y - mc.y);
+        std::printf(
+            "cut, frame %d: Umbra / Cycles %.4f, worst block %.1f%%, marker offset %.2f px\n", f,
+            mean_lum(u) / mean_lum(c), 100 * block, off);
+        EXPECT_NEAR(mean_lum(u) / mean_lum(c), 1.0, 0.03) << "frame " << f;
+        EXPECT_LT(block, 0.08) << "frame " << f;
+        EXPECT_LT(off, 1.0) << "frame " << f;
+        blocks[f - 6] = bu;
+    }
+    // The cut: most of the picture changes from one frame to the next (a dolly frame to frame
+    // changes few blocks by a fifth).
+    int changed = 0;
+    for (size_t b = 0; b < blocks[0].size(); ++b)
+        changed += std::fabs(blocks[1][b] / blocks[0][b] - 1) > 0.2;
+    std::printf("cut: %d of %zu blocks change by more than 20%%\n", changed, blocks[0].size());
+    EXPECT_GT(changed, int(blocks[0].size()) / 3);
 }
 
 // The columns of `img` summed over the rows where `mask` holds, from x0 to x1.
@@ -265,6 +301,93 @@ TEST(BlenderAnimation, VelocityBlurOfAWindBlownPlumeMatchesCycles) {
     EXPECT_LT(d_blur, 0.05);
     EXPECT_GT(d_still_cycles, 0.05) << "the comparison must see the blur";
     EXPECT_GT(d_still_umbra, 0.05) << "the comparison must see the blur";
+}
+
+} // namespace
+} // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+// The animated shot through the installed add-on, rendered here and on a loopback farm of a
+// coordinator and two workers: the farm's twelve frames are the local ones, bit for bit, and come
+// back into the compositor as a sequence (tests/blender/animated_round_trip.py).
+TEST(BlenderAnimation, TheShotOnTheFarmIsBitIdenticalToTheLocalRender) {
+    ASSERT_TRUE(have_blender()) << "Debian's blender is missing (deploy/install-deps.sh)";
+    const std::string dir = make_temp_dir("blender_animation_farm");
+    std::string out;
+    ASSERT_EQ(run_command("timeout 300 blender -b --python " + kRoot +
+                              "/tests/blender/animated_shot.py -- " + dir + "/shot 16 none 0 2>&1",
+                          &out),
+              0)
+        << out;
+    Process coordinator({UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file", dir + "/port",
+                         "--data", dir + "/data", "--output-root", dir + "/out", "--validator",
+                         UMBRA_VALIDATE},
+                        dir + "/coordinator.log");
+    const std::string port = wait_for_file(dir + "/port", 20);
+    ASSERT_FALSE(port.empty()) << "the coordinator did not start; see " << dir;
+    const std::string target = "127.0.0.1:" + port;
+    std::vector<std::unique_ptr<Process>> workers;
+    for (const char* name : {"w1", "w2"})
+        workers.push_back(std::make_unique<Process>(
+            std::vector<std::string>{UMBRA_WORKER, "--coordinator", target, "--threads", "1",
+                                     "--cache", dir + "/cache-" + name, "--name", name},
+            dir + "/" + name + ".log"));
+    const std::string work = dir + "/work";
+    ASSERT_EQ(run_command("BLENDER_USER_SCRIPTS=" + dir + "/bl/scripts BLENDER_USER_CONFIG=" + dir +
+                              "/bl/config timeout 600 blender -b " + dir +
+                              "/shot/shot.blend --python " + kRoot +
+                              "/tests/blender/animated_round_trip.py -- " + UMBRA_ADDON_ZIP + " " +
+                              UMBRA_CLI + " " + target + " " + work + " 4 2>&1",
+                          &out),
+              0)
+        << out;
+    ASSERT_NE(out.find("animated_round_trip: ok"), std::string::npos) << out;
+    for (int f = 1; f <= 12; ++f) {
+        const std::string name = frame_file("/Scene/render/Scene.####.exr", f);
+        expect_identical_exr(work + "/farm" + name, work + "/local" + name);
+    }
+    // The frames move: the first and the last differ.
+    EXPECT_NE(read_exr(work + "/farm/Scene/render/Scene.0001.exr")[0].image.data,
+              read_exr(work + "/farm/Scene/render/Scene.0012.exr")[0].image.data);
+}
+
+} // namespace
+} // namespace umbra::test
+
+namespace umbra::test {
+namespace {
+
+// What the format cannot hold is one warning line each, naming the object or setting and what
+// Umbra does instead; the rest still renders.
+TEST(BlenderAnimation, WhatCannotBeAnimatedIsOneWarningLineEach) {
+    ASSERT_TRUE(have_blender()) << "Debian's blender is missing (deploy/install-deps.sh)";
+    const std::string dir = make_temp_dir("blender_animation_warnings");
+    std::string out;
+    ASSERT_EQ(run_command("timeout 300 blender -b --python " + kRoot +
+                              "/tests/blender/animation_warnings_scene.py -- " + dir + " 2>&1",
+                          &out),
+              0)
+        << out;
+    ASSERT_EQ(run_command("timeout 300 blender -b " + dir + "/warnings.blend --python " + kRoot +
+                              "/blender/umbra_export.py -- " + dir + "/umbra/scene.json 2>&1",
+                          &out),
+              0)
+        << out;
+    for (const std::string& w : std::vector<std::string>{
+             "warning: render: the motion blur shutter curve is not flat; Umbra's shutter is open "
+             "evenly over its interval",
+             "warning: render: rolling shutter is not supported; every row sees the whole shutter",
+             "warning: grower: its topology changes within the shutter on frames 1-6: no "
+             "deformation blur there",
+             "warning: pad: instances move per frame but are not motion-blurred"}) {
+        const size_t at = out.find(w);
+        EXPECT_NE(at, std::string::npos) << w << "\n" << out;
+        if (at != std::string::npos)
+            EXPECT_EQ(out.find(w, at + 1), std::string::npos) << "said twice: " << w;
+    }
+    render_umbra(dir + "/umbra/scene.json", "3", 2, dir + "/w.####.exr");
 }
 
 } // namespace
