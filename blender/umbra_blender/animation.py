@@ -95,7 +95,7 @@ def merge(samples, tol=1e-6):
     if not samples:
         raise ValueError("no samples")
     first = samples[0][1]
-    if all(_same(v, first, tol) for _, v in samples):
+    if all(v == first or _same(v, first, tol) for _, v in samples):
         return first, None
     shape = _shape(first)
     if any(_shape(v) != shape for _, v in samples):

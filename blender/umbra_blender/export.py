@@ -406,17 +406,29 @@ class Exporter:
         name = obj.original.name
         if name not in self.dirty and name in self.last_data:
             return self.last_data[name]
-        data = meshes.extract(obj)
+        data = meshes.extract(obj, previous=self.last_data.get(name) or self.last_weld.get(name))
+        if data is not None:
+            self.last_weld[name] = data
         self.dirty.discard(name)
         self.last_data[name] = data
         return data
 
     def mesh_object(self, obj, matrix):
         name = obj.original.name
+        if self.unchanged(name):
+            # Nothing of it was evaluated again: this frame holds what the last one wrote.
+            for key, uname, mname, material, blurs, data, slot, flat in self.frame_cache[name]:
+                self.materials.setdefault(mname, material)
+                self.frame_meshes[key] = (obj, data, slot)
+                self.series(key, uname, "ply").put(self.frame, data.digest(slot), None)
+                self.present.setdefault(key, set()).add(self.frame)
+                self.tracks.record((key, "material"), self.frame, mname)
+                self.tracks.record((key, "transform"), self.frame, flat)
+            return
+        self.frame_cache.pop(name, None)
         data = self.mesh_data(obj)
         if data is None:
-            self.warn(name, "%s object without a mesh result; skipped" % obj.type)
-            return
+            return  # no faces (a curve without a bevel, a mesh of edges): Cycles shows nothing
         if abs(matrix.determinant()) < 1e-18:
             self.warn_on_frame(name, "scaled to zero on %s: hidden there")
             return
@@ -431,8 +443,17 @@ class Exporter:
             self.frame_meshes[key] = (obj, data, slot)
             self.series(key, uname, "ply").put(self.frame, data.digest(slot),
                                               meshes.writer(data, slot))
-            self.object_on_frame(key, uname, {"material": mname}, matrix,
-                                 blurs=animation.object_motion_steps(obj.original) > 0)
+            blurs = animation.object_motion_steps(obj.original) > 0
+            self.object_on_frame(key, uname, {"material": mname}, matrix, blurs=blurs)
+            self.frame_cache.setdefault(name, []).append(
+                (key, uname, mname, self.materials[mname], blurs, data, slot,
+                 self.tracks.samples[(key, "transform")][-1][1]))
+
+    def unchanged(self, name):
+        """Whether Blender evaluated nothing of object `name` again since the last frame (its
+        transform, its geometry, any material): the depsgraph's updates since then name it."""
+        return (name in self.frame_cache and name not in self.moved and name not in self.dirty
+                and not self.materials_changed)
 
     def object_on_frame(self, key, uname, fields, matrix, blurs=True, grid=False):
         """Records an object present on this frame: its fields (held per frame) and its
@@ -842,20 +863,32 @@ class Exporter:
         self.frame_warnings = {}  # (object, what with a %s for the frames) -> frames
         self.flagged = set()
         self.last_data = {}
+        self.last_weld = {}  # object name -> its last frame's MeshData, whose weld may hold
+        self.frame_cache = {}  # object name -> what its mesh_object recorded on the last frame
+        self.moved = set()  # objects whose transform was evaluated since the last frame
+        self.materials_changed = True
         self.step_data = {}
 
         def evaluate(t):
             # Which objects' geometry Blender evaluated again: only those are extracted again.
             f, s = animation.split_time(t)
             frame_set(f, s)
-            self.flagged = {u.id.original.name for u in depsgraph.updates
+            updates = list(depsgraph.updates)
+            self.flagged = {u.id.original.name for u in updates
                             if isinstance(u.id, bpy.types.Object) and u.is_updated_geometry}
+            self.moved |= {u.id.original.name for u in updates
+                           if isinstance(u.id, bpy.types.Object) and u.is_updated_transform}
+            self.materials_changed = self.materials_changed or any(
+                isinstance(u.id, (bpy.types.Material, bpy.types.NodeTree, bpy.types.Image))
+                for u in updates)
             self.dirty |= self.flagged
 
         for frame in self.frame_list:
             self.frame, self.time = frame, float(frame)
             evaluate(frame)
             self.export_frame(depsgraph)
+            # What moved or changed is known again from the next evaluation on.
+            self.moved, self.materials_changed = set(), False
             if self.shutter:
                 self.previous_step = {}
                 for k, t in enumerate(animation.step_times(frame, self.shutter, self.steps)):

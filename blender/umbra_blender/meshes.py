@@ -17,12 +17,11 @@ import shutil
 
 import numpy as np
 
-# Blender Z-up -> Umbra Y-up for rows of 3-vectors: (x, y, z) -> (x, z, -y).
-_AXES = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=np.float32)
-
-
 def _to_umbra(v):
-    return v @ _AXES
+    """Blender Z-up -> Umbra Y-up for rows of 3-vectors: (x, y, z) -> (x, z, -y)."""
+    out = v[:, (0, 2, 1)]
+    out[:, 2] *= -1
+    return out
 
 
 class MeshData:
@@ -30,24 +29,45 @@ class MeshData:
 
     def __init__(self):
         self.slots = {}  # material index -> (positions, normals, uvs or None, indices)
-        self.topology = None  # a digest of the triangles' corners: equal means same topology
-        self.corner_map = {}  # material index -> (vertex of each welded vertex, loop of it)
+        self.topology = None  # a digest of the polygons' loops: equal means the same topology
+        # material index -> (vertex of each welded vertex, its first loop, the welded vertex of
+        # each triangle corner): how a deformation step places its vertices as this frame's.
+        self.corner_map = {}
+        # material index -> (the welded vertex of every loop of the slot, -1 elsewhere; the
+        # first loop of each welded vertex): the next frame's weld, when it still holds.
+        self.loop_maps = {}
+        self.counts = None  # (vertices, corners, polygons, triangles)
+        self.wiring = None  # (topology digest, vertex of each corner, triangles' corners, materials)
+        self.uv = None  # the UV of every corner, as read
+        self._digests = {}
 
     def digest(self, slot):
-        p, n, uv, idx = self.slots[slot]
-        h = hashlib.blake2b(digest_size=16)
-        for a in (p, n, idx) + ((uv,) if uv is not None else ()):
-            h.update(a.tobytes())
-        return h.hexdigest()
+        if slot not in self._digests:
+            p, n, uv, idx = self.slots[slot]
+            h = hashlib.blake2b(digest_size=16)
+            for a in (p, n, idx) + ((uv,) if uv is not None else ()):
+                h.update(a.tobytes())
+            self._digests[slot] = h.hexdigest()
+        return self._digests[slot]
 
 
-def extract(obj_eval, weld_from=None):
+def extract(obj_eval, weld_from=None, previous=None):
     """The evaluated object's mesh (modifiers applied, local space, Umbra axes), or None when it
     has no triangles. With `weld_from` (the MeshData of the same frame), only the vertices and
     normals are read and placed as they were there: a deformation step keeps the frame's
-    triangles and its vertex order and count (Blender triangulates quads by their shape, so a
+    triangles and its vertex order and count (Blender triangulates n-gons by their shape, so a
     deforming mesh's own triangles may flip from one time to the next; Cycles too keeps the
-    frame's). Its `topology` then says whether the polygons are still the frame's."""
+    frame's). Its `topology` then says whether the polygons are still the frame's. With
+    `previous` (the same object's last extraction), its weld is kept where it still holds (the
+    same polygons, and every welded vertex's corners still sharing a normal and a UV), which
+    saves sorting the corners again on every frame of a deforming mesh.
+
+    What a deforming mesh changes from frame to frame is its vertex positions and normals; its
+    connectivity (which vertex each corner uses, the polygons, their materials and triangles)
+    Blender's Python API hands out only slowly (foreach_get on loops and loop triangles is some
+    8 ms for 20,000 triangles, 4x Blender's own evaluation of an armature on them). So the
+    connectivity is read again only when the counts of vertices, corners, polygons or triangles
+    change; a mesh that rewires itself with the same counts would keep its first wiring."""
     try:
         me = obj_eval.to_mesh()
     except RuntimeError:
@@ -57,64 +77,90 @@ def extract(obj_eval, weld_from=None):
             return None
         if hasattr(me, "calc_normals_split"):
             me.calc_normals_split()
-        nv, nl, npoly = len(me.vertices), len(me.loops), len(me.polygons)
+        me.calc_loop_triangles()
+        nv, nl, npoly, nt = len(me.vertices), len(me.loops), len(me.polygons), len(me.loop_triangles)
+        counts = (nv, nl, npoly, nt)
         co = np.empty(nv * 3, dtype=np.float32)
         me.vertices.foreach_get("co", co)
         co = _to_umbra(co.reshape(nv, 3))
-        loop_vert = np.empty(nl, dtype=np.int32)
-        me.loops.foreach_get("vertex_index", loop_vert)
         ln = np.empty(nl * 3, dtype=np.float32)
         me.loops.foreach_get("normal", ln)
         ln = _to_umbra(ln.reshape(nl, 3))
-        totals = np.empty(npoly, dtype=np.int32)
-        me.polygons.foreach_get("loop_total", totals)
-        poly_mat = np.empty(npoly, dtype=np.int32)
-        me.polygons.foreach_get("material_index", poly_mat)
-        topology = hashlib.blake2b(loop_vert.tobytes() + totals.tobytes() + poly_mat.tobytes(),
-                                   digest_size=16).hexdigest()
-        if weld_from is None:
-            me.calc_loop_triangles()
-            nt = len(me.loop_triangles)
+        known = next((d for d in (previous, weld_from) if d is not None and d.counts == counts),
+                     None)
+        if known is not None:
+            wiring = known.wiring
+        else:
+            loop_vert = np.empty(nl, dtype=np.int32)
+            me.loops.foreach_get("vertex_index", loop_vert)
+            totals = np.empty(npoly, dtype=np.int32)
+            me.polygons.foreach_get("loop_total", totals)
+            poly_mat = np.empty(npoly, dtype=np.int32)
+            me.polygons.foreach_get("material_index", poly_mat)
             loops = np.empty(nt * 3, dtype=np.int32)
             me.loop_triangles.foreach_get("loops", loops)
             mat = np.empty(nt, dtype=np.int32)
             me.loop_triangles.foreach_get("material_index", mat)
-            uv = None
-            if me.uv_layers.active is not None:
-                uv = np.empty(nl * 2, dtype=np.float32)
-                me.uv_layers.active.data.foreach_get("uv", uv)
-                uv = uv.reshape(nl, 2)
+            topology = hashlib.blake2b(loop_vert.tobytes() + totals.tobytes() +
+                                       poly_mat.tobytes(), digest_size=16).hexdigest()
+            wiring = (topology, loop_vert, loops, mat)
+        topology, loop_vert, loops, mat = wiring
+        uv = None
+        if weld_from is None and me.uv_layers.active is not None:
+            uv = np.empty(nl * 2, dtype=np.float32)
+            me.uv_layers.active.data.foreach_get("uv", uv)
+            uv = uv.reshape(nl, 2)
     finally:
         obj_eval.to_mesh_clear()
     data = MeshData()
     data.topology = topology
+    data.counts = counts
+    data.wiring = wiring
+    data.uv = uv
     if weld_from is not None:
         if topology != weld_from.topology:
             return data  # no slots: the caller keeps the frame's mesh
         for slot, (verts, first_loop, inverse) in weld_from.corner_map.items():
             _, _, uv, idx = weld_from.slots[slot]
             data.corner_map[slot] = weld_from.corner_map[slot]
-            data.slots[slot] = (np.ascontiguousarray(co[verts]),
-                                np.ascontiguousarray(ln[first_loop]), uv, idx)
+            data.slots[slot] = (co[verts], ln[first_loop], uv, idx)
         return data
     tri_loops = loops.reshape(nt, 3)
-    for slot in np.unique(mat):
-        corners = tri_loops[mat == slot].reshape(-1)
-        # One welded vertex per distinct (vertex, normal, uv) among the slot's corners.
-        key = np.zeros(len(corners), dtype=[("v", "<i4"), ("n", "<f4", 3), ("t", "<f4", 2)])
-        key["v"] = loop_vert[corners]
-        key["n"] = ln[corners]
-        if uv is not None:
-            key["t"] = uv[corners]
-        _, first, inverse = np.unique(key.view(np.dtype((np.void, key.dtype.itemsize))),
-                                      return_index=True, return_inverse=True)
-        first_loop = corners[first]
+    reuse = previous is not None and previous.topology == topology
+    slots = np.unique(mat)
+    for slot in slots:
+        # The slot's triangle corners (all of them for a one-material mesh, without a copy).
+        corners = loops if len(slots) == 1 else tri_loops[mat == slot].reshape(-1)
+        inverse = None
+        if reuse and int(slot) in previous.loop_maps:
+            loop_map, first_loop, slot_loops = previous.loop_maps[int(slot)]
+            # The weld holds if each of the slot's corners (loops) still has its welded vertex's
+            # normal and UV (UVs that did not change at all still do).
+            whole = len(slot_loops) == nl
+            of = loop_map if whole else loop_map[slot_loops]
+            if (np.array_equal(ln if whole else ln[slot_loops], ln[first_loop[of]]) and
+                    (uv is None or (previous.uv is not None and np.array_equal(uv, previous.uv))
+                     or np.array_equal(uv if whole else uv[slot_loops], uv[first_loop[of]]))):
+                inverse = loop_map[corners]
+        if inverse is None:
+            # One welded vertex per distinct (vertex, normal, uv) among the slot's corners.
+            key = np.zeros(len(corners), dtype=[("v", "<i4"), ("n", "<f4", 3), ("t", "<f4", 2)])
+            key["v"] = loop_vert[corners]
+            key["n"] = ln[corners]
+            if uv is not None:
+                key["t"] = uv[corners]
+            _, first, inverse = np.unique(key.view(np.dtype((np.void, key.dtype.itemsize))),
+                                          return_index=True, return_inverse=True)
+            first_loop = corners[first]
+            inverse = inverse.reshape(-1).astype(np.int32)
+            loop_map = np.full(nl, -1, dtype=np.int32)
+            loop_map[corners] = inverse
+            slot_loops = np.flatnonzero(loop_map >= 0)
         verts = loop_vert[first_loop]
-        inverse = inverse.reshape(-1).astype(np.int32)
+        data.loop_maps[int(slot)] = (loop_map, first_loop, slot_loops)
         data.corner_map[int(slot)] = (verts, first_loop, inverse)
-        data.slots[int(slot)] = (np.ascontiguousarray(co[verts]),
-                                 np.ascontiguousarray(ln[first_loop]),
-                                 np.ascontiguousarray(uv[first_loop]) if uv is not None else None,
+        data.slots[int(slot)] = (co[verts], ln[first_loop],
+                                 uv[first_loop] if uv is not None else None,
                                  inverse.reshape(-1, 3))
     return data
 
