@@ -25,6 +25,7 @@ TESTS = ":".join([
     "InvalidSamples.*", "ScatteredAov.*", "MeshBoundedMedium.*", "Furnace.*",
     "SingleScattering.*", "Transmittance.*", "*Bsdf*", "ChromaticMedia.*", "EmissiveMedia.*",
     "AlphaCutouts.*", "AreaLight.*", "EmptySpace.*", "DenseDensity.*", "SparseMajorants.*",
+    "MotionBlur.*",
 ])
 
 PT = "core/integrator/path_tracer.cpp"
@@ -129,6 +130,19 @@ MUTATIONS = [
      "core/media/vdb_medium.cpp",
      "            v[i] = d[size_t(i >> 2) * sx + size_t(i >> 1 & 1) * sy + (i & 1)];\n",
      "            v[i] = d[size_t(i >> 2) * sx + size_t(i >> 1 & 1) * sy + (i & 1) + 1];\n"),
+    ("moving-emitter-frame-area", "a moving emitter's light sample takes the frame's area",
+     "core/lights/light.cpp",
+     "            out->pdf = moving_area_density(light, tri, v) * d2 / cos_l;\n",
+     "            out->pdf = d2 / (cos_l * light.area);\n"),
+    ("moving-emitter-hit-frame-area", "a ray meeting a moving emitter is weighted with the frame's "
+     "area", "core/lights/light.cpp",
+     "        return known ? moving_area_density(light, size_t(triangle), v) * d2 / cos_l : 0;\n",
+     "        return d2 / (cos_l * light.area);\n"),
+    ("deforming-shading-normal-frame", "a deforming mesh is shaded with the frame's normals", PT,
+     "                    if (obj.mesh->deforms()) {\n",
+     "                    if (false) {\n"),
+    ("velocity-one-step", "velocity blur advects by the velocity at the lookup point alone",
+     "core/media/vdb_medium.cpp", "        return step(step(p));\n", "        return step(p);\n"),
 ]
 
 # The farm's tests (in-process coordinator and real processes on loopback).

@@ -30,6 +30,23 @@ const std::string kBall =
 
 std::vector<BadScene> cases() {
     return {
+        {"frame_step_zero",
+         with_objects(kBall, R"(, "render": {"frames": [1, 4], "frame_step": 0})"),
+         {"render.frame_step", "out of range"}},
+        {"visible_not_boolean",
+         with_objects(
+             R"({"name": "ball", "shape": {"type": "sphere"}, "material": {"type": "diffuse"},
+                         "visible": "no"})"),
+         {"objects[0].visible", "expected true or false"}},
+        {"motion_files_not_array",
+         with_objects(R"({"name": "m", "shape": {"type": "quad", "motion_files": "a.obj"},
+                         "material": {"type": "diffuse"}})"),
+         {"objects[0].shape", "motion_files"}},
+        {"keyframed_visible_not_boolean",
+         with_objects(
+             R"({"name": "ball", "shape": {"type": "sphere"}, "material": {"type": "diffuse"},
+                         "visible": {"keyframes": [{"frame": 1, "value": true}, {"frame": 2.5, "value": 1}]}})"),
+         {"objects[0].visible.keyframes[1].value", "differ in structure"}},
         {"not_json",
          "{\"camera\": {\n  \"eye\": [0, 0, 5],,\n}",
          {"bad.json:2:", "not valid JSON"}},

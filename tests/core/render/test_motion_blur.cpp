@@ -10,6 +10,7 @@
 #include <functional>
 #include <openvdb/openvdb.h>
 
+#include "core/media/vdb_medium.h"
 #include "core/scene/scene_loader.h"
 #include "tests/test_support.h"
 
@@ -179,6 +180,47 @@ std::string write_blob(const std::string& dir, float vx) {
     f.write({density, velocity});
     f.close();
     return dir + "/blob.vdb";
+}
+
+// Velocity blur advects the velocity too (two semi-Lagrangian steps, as Cycles does): with a
+// density and a velocity that are linear in x (so trilinear lookups are exact), a lookup at x and
+// shutter offset s seconds reads x - s v(x - s v(x)) exactly, per axis scale included; one step
+// would read x - s v(x). Closed form, no renderer involved.
+TEST(MotionBlur, VelocityBlurAdvectsTheVelocityToo) {
+    openvdb::initialize();
+    const std::string dir = make_temp_dir("velocity_two_steps");
+    auto density = openvdb::FloatGrid::create(0.0f);
+    auto velocity = openvdb::Vec3SGrid::create(openvdb::Vec3s(0, 0, 0));
+    for (openvdb::GridBase* g : {static_cast<openvdb::GridBase*>(density.get()),
+                                 static_cast<openvdb::GridBase*>(velocity.get())})
+        g->setTransform(openvdb::math::Transform::createLinearTransform(1.0 / 8));
+    auto d = density->getAccessor();
+    auto v = velocity->getAccessor();
+    for (int i = -96; i <= 96; ++i)
+        for (int j = -4; j <= 4; ++j)
+            for (int k = -4; k <= 4; ++k) {
+                const float x = float(i) / 8;
+                d.setValue({i, j, k}, x + 20);                          // density 20 + x
+                v.setValue({i, j, k}, openvdb::Vec3s(0.25f * x, 0, 0)); // v = x / 4 per second
+            }
+    density->setName("density");
+    velocity->setName("velocity");
+    openvdb::io::File f(dir + "/linear.vdb");
+    f.write({density, velocity});
+    f.close();
+    VdbExtraGrids extra;
+    extra.velocity = "velocity";
+    extra.velocity_scale = Vec3(2, 1, 1); // x twice: v = x / 2 per second along x
+    extra.shutter = {0, 1};               // one frame
+    extra.fps = 1;                        // of one second: the offset is u seconds
+    const VdbMedium m(dir + "/linear.vdb", "density", 1.0f, Transform(), extra);
+    for (const float x : {-4.0f, -1.5f, 0.0f, 2.0f, 5.0f})
+        for (const float u : {0.0f, 0.5f, 1.0f}) {
+            const float k = 0.5f; // v(x) = k x along x
+            const float one = x - u * k * x, two = x - u * k * one;
+            EXPECT_NEAR(m.sigma_t({x, 0.1f, -0.2f}, u), 20 + two, 1e-4f)
+                << "x " << x << ", u " << u << " (one step would read " << 20 + one << ")";
+        }
 }
 
 // How the blob scene moves within the shutter [0, 0.5] of frame 1: not at all (an instant at
@@ -407,6 +449,72 @@ TEST(MotionBlur, ADeformingEmitterEqualsTheAverageOfSubFrameRenders) {
     const auto [ratio, opening] = blur_against_subframes([&](bool b, float s, int seed, int spp) {
         return lamp_scene(dir, b, LampMotion::Deform, s, seed, spp);
     });
+    EXPECT_LT(ratio, 2.0);
+    EXPECT_GT(opening, 50.0);
+}
+
+// A smooth card turning about y within the shutter [0, 0.5], given as one OBJ (with vertex
+// normals) per motion step: rays and shading normals both follow the step vertices and normals,
+// interpolated linearly between steps. The instants are the same interpolation written out.
+std::string write_card_obj(const std::string& dir, const std::string& name, float s) {
+    // Steps at s = 0, 0.25, 0.5 turn the card by 0, 30 and 60 degrees; between steps the
+    // vertices and normals move linearly, as the renderer interpolates them.
+    auto at_step = [](int k, float x, float* px, float* pz, float* nx, float* nz) {
+        const float a = float(k) * 0.5235988f, c = std::cos(a), sn = std::sin(a);
+        *px = x * c, *pz = -x * sn;
+        const float bend = x * 0.6f; // normals lean outwards: smooth shading matters
+        const float lx = bend, lz = 1.0f, l = std::sqrt(lx * lx + lz * lz);
+        *nx = (lx * c + lz * sn) / l, *nz = (-lx * sn + lz * c) / l;
+    };
+    const float f = std::min(s / 0.25f, 2.0f);
+    const int k = std::min(int(f), 1);
+    const float w = f - float(k);
+    std::ofstream out(dir + "/" + name);
+    const float xs[2] = {-0.5f, 0.5f};
+    for (float y : {0.0f, 0.9f})
+        for (float x : xs) {
+            float p0x, p0z, n0x, n0z, p1x, p1z, n1x, n1z;
+            at_step(k, x, &p0x, &p0z, &n0x, &n0z);
+            at_step(k + 1, x, &p1x, &p1z, &n1x, &n1z);
+            out << "v " << p0x + (p1x - p0x) * w << " " << y << " " << p0z + (p1z - p0z) * w
+                << "\n";
+            out << "vn " << n0x + (n1x - n0x) * w << " 0 " << n0z + (n1z - n0z) * w << "\n";
+        }
+    out << "f 1//1 2//2 4//4\nf 1//1 4//4 3//3\n";
+    return dir + "/" + name;
+}
+
+std::string card_scene(const std::string& dir, bool blurred, float s, int seed, int spp) {
+    std::string card;
+    if (blurred) {
+        const std::string f0 = write_card_obj(dir, "card0.obj", 0),
+                          f1 = write_card_obj(dir, "card1.obj", 0.25f),
+                          f2 = write_card_obj(dir, "card2.obj", 0.5f);
+        card = R"({"type": "mesh", "file": ")" + f0 + R"(", "motion_files": [")" + f0 + R"(", ")" +
+               f1 + R"(", ")" + f2 + R"("]})";
+    } else {
+        const std::string name = "card_at_" + std::to_string(int(s * 1e6)) + ".obj";
+        card = R"({"type": "mesh", "file": ")" + write_card_obj(dir, name, s) + R"("})";
+    }
+    return R"({
+      "render": {"resolution": [40, 24], "spp": )" +
+           std::to_string(spp) + R"(, "max_depth": 2, "seed": )" + std::to_string(seed) +
+           (blurred ? R"(, "shutter": [0, 0.5], "motion_steps": 3)" : "") + R"(},
+      "camera": {"eye": [0, 0.6, 2.6], "target": [0, 0.45, 0], "fov": 40},
+      "objects": [
+        {"name": "floor", "shape": {"type": "quad"}, "material": {"type": "diffuse", "albedo": [0.5, 0.5, 0.5]},
+         "transform": [{"scale": 3}, {"rotate": {"axis": [1, 0, 0], "angle": -90}}]},
+        {"name": "card", "shape": )" +
+           card + R"(, "material": {"type": "diffuse", "albedo": [0.8, 0.8, 0.8]}}],
+      "lights": [{"type": "point", "position": [-1.2, 1.5, 1.8], "intensity": [6, 6, 6]}],
+      "shadow_layers": {"casters": ["card"]}
+    })";
+}
+
+TEST(MotionBlur, ADeformingSmoothMeshIsShadedWhereItIsAtThePathsTime) {
+    const std::string dir = make_temp_dir("deform_shading");
+    const auto [ratio, opening] = blur_against_subframes(
+        [&](bool b, float s, int seed, int spp) { return card_scene(dir, b, s, seed, spp); });
     EXPECT_LT(ratio, 2.0);
     EXPECT_GT(opening, 50.0);
 }
