@@ -25,7 +25,7 @@ TESTS = ":".join([
     "InvalidSamples.*", "ScatteredAov.*", "MeshBoundedMedium.*", "Furnace.*",
     "SingleScattering.*", "Transmittance.*", "*Bsdf*", "ChromaticMedia.*", "EmissiveMedia.*",
     "AlphaCutouts.*", "AreaLight.*", "EmptySpace.*", "DenseDensity.*", "SparseMajorants.*",
-    "MotionBlur.*",
+    "MotionBlur.*", "LightSelection.*", "LightSelectionRender.*",
 ])
 
 PT = "core/integrator/path_tracer.cpp"
@@ -141,6 +141,14 @@ MUTATIONS = [
     ("deforming-shading-normal-frame", "a deforming mesh is shaded with the frame's normals", PT,
      "                    if (obj.mesh->deforms()) {\n",
      "                    if (false) {\n"),
+    ("tree-sample-pmf+5%", "the light tree's sampled light reports a 5% larger probability",
+     "core/lights/light_sampler.cpp", "    *pmf = prob;\n", "    *pmf = prob * 1.05f;\n"),
+    ("tree-mis-pmf-at-hit", "a BSDF-sampled hit on an area light weighs MIS with the tree's "
+     "probability at the hit instead of at the shading point", PT,
+     "                            area_light_pdf(light, prev_p, p, n, hit.primitive, ray.time) *\n"
+     "                            scene_.light_sampler.pmf(prev_p, obj.area_light));\n",
+     "                            area_light_pdf(light, prev_p, p, n, hit.primitive, ray.time) *\n"
+     "                            scene_.light_sampler.pmf(p, obj.area_light));\n"),
     ("velocity-one-step", "velocity blur advects by the velocity at the lookup point alone",
      "core/media/vdb_medium.cpp", "        return step(step(p));\n", "        return step(p);\n"),
 ]
