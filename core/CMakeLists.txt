@@ -45,6 +45,7 @@ add_library(umbra_core STATIC
   film/resolved_frame.cpp
   film/tile_codec.cpp
   film/layer_layout.cpp
+  integrator/next_event.cpp
   integrator/path_tracer.cpp
   integrator/shading_point.cpp
   textures/texture_cache.cpp
