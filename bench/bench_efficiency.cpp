@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"
 

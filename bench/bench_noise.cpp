@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/media/vdb_medium.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"

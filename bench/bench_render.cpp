@@ -13,7 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/geometry/accel.h"
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/media/vdb_medium.h"
 #include "core/render/render_frame.h"
 #include "core/sampling/rng.h"

@@ -7,6 +7,7 @@
 #include <grpcpp/grpcpp.h>
 #include <memory>
 
+#include "cli/job_options.h"
 #include "cli/progress.h"
 #include "core/io/exr_io.h"
 #include "core/io/png_io.h"
@@ -25,10 +26,10 @@ namespace fs = std::filesystem;
 
 struct FarmArgs {
     std::string coordinator = "127.0.0.1:7878";
-    std::string scene, output, frames, resolution, casters, job, dir;
-    bool casters_given = false, wait = false, quiet = false, shared = false, no_preview = false;
-    int spp = 0, tile = 64, priority = 0, sample_splits = 1, frame_step = 0;
-    long long seed = -1;
+    std::string scene, output, job, dir;
+    JobOptions job_options; // submit: shared with umbra render
+    bool wait = false, quiet = false, shared = false, no_preview = false;
+    int priority = 0;
     // Security (docs/farm.md): the coordinator's token and TLS files.
     std::string token_file, tls_ca, tls_cert, tls_key, tls_server_name;
 };
@@ -109,21 +110,10 @@ JobRoot job_root(const std::string& scene, const std::vector<SceneAsset>& files)
 
 int run_submit(const FarmArgs& a) {
     JobSpec spec;
-    spec.spp = a.spp;
-    spec.tile = a.tile;
-    spec.seed = a.seed;
+    std::string err;
+    if (!job_spec_from_options(a.job_options, &spec, &err)) return fail(err);
     spec.priority = a.priority;
-    spec.sample_splits = a.sample_splits;
-    spec.frame_step = a.frame_step;
     spec.output = a.output;
-    if (a.casters_given) spec.override_casters = true, spec.casters = split_names(a.casters);
-    if (!a.resolution.empty() && !parse_resolution(a.resolution, &spec.width, &spec.height))
-        return fail("--resolution '" + a.resolution + "': expected WxH, e.g. 256x256");
-    if (!a.frames.empty()) {
-        std::string err;
-        if (!parse_frame_spec(a.frames, &spec.first_frame, &spec.last_frame, &err))
-            return fail("--frames " + err);
-    }
     // Validate here first, so a bad scene is refused before a byte is uploaded (the coordinator
     // validates again: it trusts no client).
     std::vector<SceneAsset> files;
@@ -398,21 +388,7 @@ void add_farm_commands(CLI::App& app) {
                      "Output EXR pattern relative to the coordinator's output root; #### is the "
                      "frame number")
         ->required();
-    submit->add_option("--frames", a->frames, "F or A-B (default: the scene's render.frames)");
-    submit
-        ->add_option("--frame-step", a->frame_step,
-                     "Every Nth frame of the range (default: the scene's render.frame_step)")
-        ->check(CLI::Range(1, 1000000));
-    submit->add_option("--resolution", a->resolution, "WxH (overrides the scene)");
-    submit->add_option("--spp", a->spp, "Samples per pixel")->check(CLI::Range(1, 1 << 20));
-    submit->add_option("--tile", a->tile, "Tile size in pixels")->check(CLI::Range(1, 16384));
-    submit
-        ->add_option("--sample-splits", a->sample_splits,
-                     "Tasks per tile, by sample range (merged by weighted sum)")
-        ->check(CLI::Range(1, 4096));
-    submit->add_option("--seed", a->seed, "Sampler seed")->check(CLI::NonNegativeNumber);
-    submit->add_option("--casters", a->casters, "Comma-separated shadow casters (\"\" = none)")
-        ->each([a](const std::string&) { a->casters_given = true; });
+    add_job_options(submit, a->job_options, 64);
     submit->add_option("--priority", a->priority, "Higher runs first");
     submit->add_flag("--shared", a->shared,
                      "Workers read the scene's folder in place (shared filesystem); no upload");

@@ -6,10 +6,11 @@
 #include <memory>
 #include <thread>
 
+#include "cli/job_options.h"
 #include "cli/progress.h"
-#include "core/io/frame_output.h"
 #include "core/io/png_io.h"
 #include "core/job/local_job.h"
+#include "core/render/frame_output.h"
 #include "core/scene/scene_assets.h"
 #include "core/scene/scene_loader.h"
 
@@ -19,17 +20,10 @@ namespace {
 struct RenderArgs {
     std::string scene;
     std::string output;
-    int spp = 0;
-    std::string resolution;
+    JobOptions job; // shared with umbra submit
     int threads = 0;
-    int tile = 32;
-    long long seed = -1;
     bool quiet = false;
     bool no_preview = false;
-    std::string casters, frames;
-    int frame_step = 0;
-    bool casters_given = false;
-    std::vector<std::string> remove, black;
 };
 
 std::string fmt_rate(double v) {
@@ -64,30 +58,13 @@ void write_previews(const std::string& out, const Scene& scene, const ResolvedFr
 
 int run_render(const RenderArgs& a) {
     JobSpec spec;
-    spec.spp = a.spp;
-    spec.tile = a.tile;
-    spec.seed = a.seed;
-    if (a.casters_given) {
-        spec.override_casters = true;
-        spec.casters = split_names(a.casters);
-    }
-    if (!a.resolution.empty() && !parse_resolution(a.resolution, &spec.width, &spec.height)) {
-        std::fprintf(stderr, "umbra: error: --resolution '%s': expected WxH, e.g. 256x256\n",
-                     a.resolution.c_str());
+    std::string err;
+    if (!job_spec_from_options(a.job, &spec, &err)) {
+        std::fprintf(stderr, "umbra: error: %s\n", err.c_str());
         return 2;
     }
-    if (!a.frames.empty()) {
-        std::string err;
-        if (!parse_frame_spec(a.frames, &spec.first_frame, &spec.last_frame, &err)) {
-            std::fprintf(stderr, "umbra: error: --frames %s\n", err.c_str());
-            return 2;
-        }
-    }
-    spec.frame_step = a.frame_step;
     spec.output = a.output;
     if (spec.output.empty()) spec.output = std::filesystem::path(a.scene).stem().string() + ".exr";
-    spec.remove = a.remove;
-    spec.black = a.black;
     const unsigned threads =
         a.threads > 0 ? unsigned(a.threads) : std::max(1u, std::thread::hardware_concurrency());
     // Load the first frame up front: a bad scene, or a missing per-frame asset, fails before
@@ -96,8 +73,7 @@ int run_render(const RenderArgs& a) {
     try {
         scene = load_job_frame(a.scene, spec, spec.first_frame, nullptr, int(threads), false);
         resolve_job_spec(spec, scene->frames);
-        if (spec.last_frame > spec.first_frame)
-            list_scene_assets(a.scene, spec.frames(), false);
+        if (spec.last_frame > spec.first_frame) list_scene_assets(a.scene, spec.frames(), false);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "umbra: error: %s\n", e.what());
         return 2;
@@ -119,8 +95,8 @@ int run_render(const RenderArgs& a) {
                      "tiles, %d casters, %d layers\n",
                      a.scene.c_str(), nframes, nframes == 1 ? "" : "s", spec.first_frame,
                      spec.last_frame, every.c_str(), scene->camera.width, scene->camera.height,
-                     scene->settings.spp, threads, a.tile, int(scene->shadow_layers.casters.size()),
-                     scene->layer_layout.num_layers());
+                     scene->settings.spp, threads, spec.tile,
+                     int(scene->shadow_layers.casters.size()), scene->layer_layout.num_layers());
     Progress progress("render", a.quiet);
     int status = 0;
     RenderStats total;
@@ -188,26 +164,9 @@ void add_render_command(CLI::App& app) {
     cmd->add_option("-o,--output", args->output,
                     "Output EXR path; #### is replaced by the frame number (default: "
                     "SCENE_NAME.exr)");
-    cmd->add_option("--frames", args->frames,
-                    "Frames to render: F or A-B (default: the scene's render.frames, else 1)");
-    cmd->add_option("--frame-step", args->frame_step,
-                    "Render every Nth frame of the range (default: the scene's render.frame_step)")
-        ->check(CLI::Range(1, 1000000));
-    cmd->add_option("--spp", args->spp, "Samples per pixel (overrides the scene)")
-        ->check(CLI::Range(1, 1 << 20));
-    cmd->add_option("--resolution", args->resolution, "Resolution WxH (overrides the scene)");
+    add_job_options(cmd, args->job, 32);
     cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)")
         ->check(CLI::Range(1, 4096));
-    cmd->add_option("--tile", args->tile, "Tile size in pixels")->check(CLI::Range(1, 16384));
-    cmd->add_option("--seed", args->seed, "Sampler seed (overrides the scene)")
-        ->check(CLI::NonNegativeNumber);
-    cmd->add_option(
-           "--casters", args->casters,
-           "Comma-separated shadow casters, replacing the scene's (\"\" = none: a standard render)")
-        ->each([args](const std::string&) { args->casters_given = true; });
-    cmd->add_option("--remove", args->remove, "Delete this object (repeatable)")->take_all();
-    cmd->add_option("--black", args->black, "Make this object purely absorbing (repeatable)")
-        ->take_all();
     cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary");
     cmd->add_flag("--no-preview", args->no_preview, "Do not write the PNG preview");
     cmd->final_callback([args] { throw CLI::RuntimeError(run_render(*args)); });

@@ -27,6 +27,7 @@ namespace fs = std::filesystem;
 struct Coordinator::Http {
     std::unique_ptr<httplib::Server> server; // an SSLServer with --tls-cert
     std::thread thread;
+    std::unique_ptr<HttpContext> context; // what the routes read
 };
 
 Coordinator::Coordinator(CoordinatorOptions options) : opts_(std::move(options)) {
@@ -81,7 +82,7 @@ Coordinator::Coordinator(CoordinatorOptions options) : opts_(std::move(options))
             strprintf("output root %s: %s", opts_.output_root.c_str(), ec.message().c_str()));
     store_ = std::make_unique<JobStore>(opts_.data_dir + "/store.db",
                                         StorePolicy{opts_.max_attempts, opts_.max_worker_failures});
-    merger_ = std::make_unique<FrameMerger>(*this);
+    merger_ = std::make_unique<FrameMerger>(*store_, blobs(), opts_.output_root);
     // After a restart: frames whose tiles all landed but whose EXR was not written yet.
     merge_ready_frames();
 }
@@ -130,7 +131,7 @@ void Coordinator::lock_store() {
 }
 
 std::string Coordinator::blob_path(const std::string& sha256) const {
-    return opts_.data_dir + "/blobs/" + sha256.substr(0, 2) + "/" + sha256;
+    return blobs().path(sha256);
 }
 
 int Coordinator::start() {
@@ -181,8 +182,13 @@ int Coordinator::start() {
             const int yes = 1;
             ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
         });
-        add_http_access(*http_->server, *this, tls);
-        add_http_routes(*http_->server, *this);
+        http_->context.reset(new HttpContext{
+            *store_, *merger_, rpc_counters_, counters, opts_.output_root, opts_.data_dir,
+            opts_.http_auth || !wire::is_loopback_address(opts_.http), security_.client_token,
+            opts_.metrics_open, [this] { return stopping(); },
+            [this](const StoreViews::WorkerInfo& w, double now) { return worker_state(w, now); }});
+        add_http_access(*http_->server, *http_->context, tls);
+        add_http_routes(*http_->server, *http_->context);
         const auto colon = opts_.http.rfind(':');
         if (colon == std::string::npos) throw std::runtime_error("--http: expected HOST:PORT");
         const std::string host = opts_.http.substr(0, colon);

@@ -10,6 +10,8 @@
 
 #include "coordinator/frame_merger.h"
 #include "coordinator/histogram.h"
+#include "coordinator/http_context.h"
+#include "coordinator/job_paths.h"
 #include "coordinator/job_store.h"
 #include "coordinator/rpc_metrics.h"
 #include "proto/wire/security.h"
@@ -66,9 +68,9 @@ public:
     const CoordinatorOptions& options() const { return opts_; }
     bool stopping() const { return stopping_; }
     const wire::ServerSecurity& security() const { return security_; }
-    std::atomic<uint64_t> auth_refused{0};
     JobStore& store() { return *store_; }
     std::string blob_path(const std::string& sha256) const;
+    BlobFolder blobs() const { return {opts_.data_dir + "/blobs"}; }
     // The program that validates submissions in a child process (see submission_check.h).
     const std::string& validator() const { return validator_; }
     std::string spool_dir() const { return opts_.data_dir + "/spool"; }
@@ -87,9 +89,8 @@ public:
         if (now - w.last_seen > std::max(15.0, 0.75 * opts_.lease_seconds)) return "lost";
         return w.task_id ? "busy" : "idle";
     }
-    // Accepted tiles: their render time (workers' wall clock) and samples, for /metrics.
-    Histogram tile_seconds;
-    std::atomic<uint64_t> samples_total{0}, tiles_completed{0};
+    // What /metrics counts: accepted tiles (their render time and samples), refused tokens.
+    FarmCounters counters;
 
 private:
     void lock_store();

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "coordinator/coordinator.h"
+#include "coordinator/http_context.h"
 #include "coordinator/http_routes.h"
 #include "coordinator/job_paths.h"
 #include "core/io/exr_io.h"
@@ -52,14 +52,14 @@ void send_json(httplib::Response& r, const json& j) {
 }
 
 // The written EXR of a frame, or "" (with a reason in `why`).
-std::string frame_file(Coordinator& c, const std::string& job, int frame, std::string* why) {
-    const auto st = c.store().views.job_status(job, true);
+std::string frame_file(HttpContext& c, const std::string& job, int frame, std::string* why) {
+    const auto st = c.store.views.job_status(job, true);
     if (!st) return *why = "no such job", "";
     for (const v1::FrameStatus& f : st->frames())
         if (f.frame() == frame) {
             if (!f.written()) return *why = "frame not written yet", "";
             try {
-                return path_inside(c.options().output_root, f.output(), "output");
+                return path_inside(c.output_root, f.output(), "output");
             } catch (const std::exception& e) {
                 return *why = e.what(), "";
             }
@@ -85,19 +85,19 @@ bool safe_component(const std::string& s) {
 
 } // namespace
 
-void add_dashboard_routes(httplib::Server& server, Coordinator& c) {
+void add_dashboard_routes(httplib::Server& server, HttpContext& c) {
     server.Get("/", [](const httplib::Request&, httplib::Response& r) {
         r.set_content(dashboard_html(), "text/html; charset=utf-8");
     });
     server.Get("/api/jobs", [&c](const httplib::Request&, httplib::Response& r) {
         json jobs = json::array();
-        for (const v1::JobStatus& j : c.store().views.list_jobs(50)) jobs.push_back(job_json(j));
+        for (const v1::JobStatus& j : c.store.views.list_jobs(50)) jobs.push_back(job_json(j));
         send_json(r, {{"jobs", jobs}});
     });
     server.Get(R"(/api/jobs/([A-Za-z0-9_-]+))",
                [&c](const httplib::Request& q, httplib::Response& r) {
                    const std::string id = q.matches[1];
-                   const auto st = c.store().views.job_status(id, true);
+                   const auto st = c.store.views.job_status(id, true);
                    if (!st) {
                        r.status = 404;
                        return send_json(r, {{"error", "no job " + id}});
@@ -107,7 +107,7 @@ void add_dashboard_routes(httplib::Server& server, Coordinator& c) {
                        frames[f.frame()] = {{"frame", f.frame()},   {"written", f.written()},
                                             {"output", f.output()}, {"tiles", json::array()},
                                             {"width", 0},           {"height", 0}};
-                   for (const StoreViews::TileState& t : c.store().views.job_tiles(id)) {
+                   for (const StoreViews::TileState& t : c.store.views.job_tiles(id)) {
                        json& f = frames[t.frame];
                        if (f.is_null()) continue;
                        // The same tile split into sample ranges shows as one tile: the least
@@ -130,7 +130,7 @@ void add_dashboard_routes(httplib::Server& server, Coordinator& c) {
     server.Get("/api/workers", [&c](const httplib::Request&, httplib::Response& r) {
         const double now = unix_now();
         json list = json::array();
-        for (const StoreViews::WorkerInfo& w : c.store().views.workers()) {
+        for (const StoreViews::WorkerInfo& w : c.store.views.workers()) {
             const char* state = c.worker_state(w, now);
             list.push_back({{"id", w.id},
                             {"name", w.name},
@@ -181,8 +181,8 @@ void add_dashboard_routes(httplib::Server& server, Coordinator& c) {
             r.status = 404;
             return send_json(r, {{"error", why}});
         }
-        const fs::path png = fs::path(c.options().data_dir) / "previews" / job /
-                             (std::to_string(frame) + "." + part + ".png");
+        const fs::path png =
+            fs::path(c.data_dir) / "previews" / job / (std::to_string(frame) + "." + part + ".png");
         try {
             if (!fs::exists(png)) {
                 fs::create_directories(png.parent_path());

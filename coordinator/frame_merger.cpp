@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "coordinator/coordinator.h"
 #include "coordinator/job_paths.h"
+#include "coordinator/rpc_metrics.h"
 #include "core/film/tile_codec.h"
 #include "core/io/mapped_file.h"
 #include "core/job/frame_assembly.h"
@@ -15,7 +15,9 @@
 
 namespace umbra::coord {
 
-FrameMerger::FrameMerger(Coordinator& c) : c_(c), thread_([this] { run(); }) {}
+FrameMerger::FrameMerger(JobStore& store, BlobFolder blobs, std::string output_root)
+    : store_(store), blobs_(std::move(blobs)), output_root_(std::move(output_root)),
+      thread_([this] { run(); }) {}
 
 FrameMerger::~FrameMerger() {
     {
@@ -55,8 +57,8 @@ void FrameMerger::run() {
             // nothing finished is lost (`umbra retry` merges it again).
             log_warning(
                 strprintf("merging %s frame %d failed: %s", f.job_id.c_str(), f.frame, e.what()));
-            c_.store().transitions.fail_job(f.job_id, "writing frame " + std::to_string(f.frame) +
-                                                          " failed: " + e.what());
+            store_.transitions.fail_job(f.job_id, "writing frame " + std::to_string(f.frame) +
+                                                      " failed: " + e.what());
         }
     }
 }
@@ -64,24 +66,24 @@ void FrameMerger::run() {
 void FrameMerger::merge(const std::string& job_id, int frame) {
     const auto start = std::chrono::steady_clock::now();
     const uint64_t cpu_start = thread_cpu_micros();
-    const std::optional<Lease> job = c_.store().views.job_info(job_id);
-    const auto state = c_.store().views.job_state(job_id);
+    const std::optional<Lease> job = store_.views.job_info(job_id);
+    const auto state = store_.views.job_state(job_id);
     // A job cancelled or failed meanwhile is not written (a retry queues its frames again), nor
     // a frame queued twice and already written.
     if (!job || !state || (*state != v1::JOB_QUEUED && *state != v1::JOB_RUNNING)) return;
-    if (c_.store().views.frame_is_written(job_id, frame)) return;
-    const JobAssets assets = job_assets(c_, *job);
+    if (store_.views.frame_is_written(job_id, frame)) return;
+    const JobAssets assets = job_assets(blobs_, *job);
     // The frame's layout only: no asset is parsed in the coordinator (docs/reliability.md).
     std::unique_ptr<Scene> scene =
         load_job_frame(assets.scene_path, wire::from_proto(job->spec), frame,
                        assets.shared ? nullptr : &assets.map, 1, false, job->scene, {}, true);
     // The workers' bootstrap pass decided which layers exist; the tiles carry only those.
-    scene->shadow_layers.disabled_layers = c_.store().views.frame_disabled_layers(job_id, frame);
+    scene->shadow_layers.disabled_layers = store_.views.frame_disabled_layers(job_id, frame);
     scene->update_layer_layout();
     FrameBuffer fb = make_frame_buffer(*scene);
     const auto loaded = std::chrono::steady_clock::now();
     const uint64_t cpu_loaded = thread_cpu_micros();
-    const std::vector<StoreViews::SpooledTile> spool = c_.store().views.frame_spool(job_id, frame);
+    const std::vector<StoreViews::SpooledTile> spool = store_.views.frame_spool(job_id, frame);
     uint64_t bytes = 0;
     double render_seconds = 0;
     std::vector<int64_t> unreadable;
@@ -108,18 +110,18 @@ void FrameMerger::merge(const std::string& job_id, int frame) {
         log_warning(strprintf("job %s frame %d: %zu spooled tile%s unreadable (%s); re-queued",
                               job_id.c_str(), frame, unreadable.size(),
                               unreadable.size() == 1 ? "" : "s", first_error.c_str()));
-        c_.store().transitions.requeue_spooled(job_id, frame, unreadable);
+        store_.transitions.requeue_spooled(job_id, frame, unreadable);
         return;
     }
     const auto added = std::chrono::steady_clock::now();
     const uint64_t cpu_added = thread_cpu_micros();
-    const std::string rel = c_.store().views.frame_output(job_id, frame);
+    const std::string rel = store_.views.frame_output(job_id, frame);
     // Checked again now: a folder on the way may have become a symlink since submission.
-    const std::filesystem::path out = path_inside(c_.options().output_root, rel, "output");
+    const std::filesystem::path out = path_inside(output_root_, rel, "output");
     std::filesystem::create_directories(out.parent_path());
     write_assembled_frame(out.string(), *scene, fb, render_seconds,
                           {{"umbra/scene", job->scene}, {"umbra/job", job_id}});
-    c_.store().transitions.frame_written(job_id, frame);
+    store_.transitions.frame_written(job_id, frame);
     for (const StoreViews::SpooledTile& t : spool) std::remove(t.path.c_str());
     const auto micros = [](auto a, auto b) {
         return uint64_t(std::chrono::duration_cast<std::chrono::microseconds>(b - a).count());

@@ -9,15 +9,15 @@
 #include <string>
 #include <thread>
 
+#include "coordinator/job_paths.h"
 #include "coordinator/job_store.h"
 
 namespace umbra::coord {
 
-class Coordinator;
-
 class FrameMerger {
 public:
-    explicit FrameMerger(Coordinator& c);
+    // What it uses: the store's views and transitions, and the folder frames are written under.
+    FrameMerger(JobStore& store, BlobFolder blobs, std::string output_root);
     ~FrameMerger();
     void enqueue(const std::string& job_id, int frame);
     std::atomic<uint64_t> frames_merged{0}, merge_micros{0}, bytes_merged{0};
@@ -29,7 +29,9 @@ public:
 private:
     void run();
     void merge(const std::string& job_id, int frame);
-    Coordinator& c_;
+    JobStore& store_;
+    const BlobFolder blobs_;
+    const std::string output_root_;
     std::mutex mu_;
     std::condition_variable cv_;
     std::deque<FrameRef> queue_;

@@ -5,7 +5,7 @@
 #include <random>
 #include <set>
 
-#include "coordinator/coordinator.h"
+#include "coordinator/http_context.h"
 #include "proto/wire/security.h"
 
 namespace umbra::coord {
@@ -60,11 +60,9 @@ std::string cookie_value(const httplib::Request& q, const std::string& name) {
 
 } // namespace
 
-void add_http_access(httplib::Server& server, Coordinator& c, bool secure_cookies) {
-    const CoordinatorOptions& o = c.options();
-    const bool required = o.http_auth || !wire::is_loopback_address(o.http);
-    if (!required) return;
-    const std::string token = c.security().client_token;
+void add_http_access(httplib::Server& server, HttpContext& c, bool secure_cookies) {
+    if (!c.needs_token) return;
+    const std::string token = c.client_token;
     auto sessions = std::make_shared<Sessions>();
     auto authorized = [token, sessions](const httplib::Request& q) {
         if (token.empty()) return true; // --insecure: the operator chose an open port
@@ -74,7 +72,7 @@ void add_http_access(httplib::Server& server, Coordinator& c, bool secure_cookie
         std::lock_guard<std::mutex> l(sessions->mu);
         return !sid.empty() && sessions->ids.count(sid) > 0;
     };
-    const bool metrics_open = o.metrics_open;
+    const bool metrics_open = c.metrics_open;
     server.set_pre_routing_handler(
         [authorized, metrics_open](const httplib::Request& q, httplib::Response& r) {
             if (q.path == "/healthz" || q.path == "/login" ||
@@ -99,7 +97,7 @@ void add_http_access(httplib::Server& server, Coordinator& c, bool secure_cookie
                                                                 httplib::Response& r) {
         if (token.empty() || !q.has_param("token") ||
             !wire::same_secret(token, q.get_param_value("token"))) {
-            c.auth_refused++;
+            c.counters.auth_refused++;
             r.status = 401;
             r.set_content(login_page("That is not this coordinator's client token."),
                           "text/html; charset=utf-8");

@@ -10,10 +10,10 @@ class Server;
 
 namespace umbra::coord {
 
-class Coordinator;
+struct HttpContext;
 
 // Installs the check in front of every route, and /login, /logout. Does nothing when the port
 // needs no token (loopback without --http-auth).
-void add_http_access(httplib::Server& server, Coordinator& c, bool secure_cookies);
+void add_http_access(httplib::Server& server, HttpContext& c, bool secure_cookies);
 
 } // namespace umbra::coord

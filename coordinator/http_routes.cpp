@@ -2,18 +2,18 @@
 
 #include <httplib.h>
 
-#include "coordinator/coordinator.h"
+#include "coordinator/http_context.h"
 
 namespace umbra::coord {
 
-void add_http_routes(httplib::Server& server, Coordinator& c) {
+void add_http_routes(httplib::Server& server, HttpContext& c) {
     server.Get("/healthz", [&c](const httplib::Request&, httplib::Response& r) {
         if (c.stopping()) {
             r.status = 503;
             r.set_content("stopping\n", "text/plain");
             return;
         }
-        c.store().changes(); // the store answers
+        c.store.changes(); // the store answers
         r.set_content("ok\n", "text/plain");
     });
     server.Get("/metrics", [&c](const httplib::Request&, httplib::Response& r) {

@@ -9,13 +9,13 @@ class Server;
 
 namespace umbra::coord {
 
-class Coordinator;
+struct HttpContext;
 
-void add_http_routes(httplib::Server& server, Coordinator& c);
+void add_http_routes(httplib::Server& server, HttpContext& c);
 
 // The parts of the page and its data (metrics_page.cpp, dashboard.cpp, dashboard_page.cpp).
-std::string metrics_text(Coordinator& c);
+std::string metrics_text(HttpContext& c);
 const char* dashboard_html();
-void add_dashboard_routes(httplib::Server& server, Coordinator& c);
+void add_dashboard_routes(httplib::Server& server, HttpContext& c);
 
 } // namespace umbra::coord

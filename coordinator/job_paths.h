@@ -8,7 +8,13 @@
 
 namespace umbra::coord {
 
-class Coordinator;
+// The content-addressed blob store: a blob's bytes at ROOT/ab/abcdef... by their SHA-256.
+struct BlobFolder {
+    std::string root;
+    std::string path(const std::string& sha256) const {
+        return root + "/" + sha256.substr(0, 2) + "/" + sha256;
+    }
+};
 
 struct JobAssets {
     bool shared = false;
@@ -16,7 +22,7 @@ struct JobAssets {
     std::map<std::string, std::string> map; // name -> blob path (upload mode)
 };
 
-JobAssets job_assets(Coordinator& c, const Lease& job);
+JobAssets job_assets(const BlobFolder& blobs, const Lease& job);
 
 // `root / relative`, after resolving every symlink that exists on the way, if it stays inside
 // `root` (itself resolved); throws std::runtime_error naming `what` and the path if it does not.

@@ -207,7 +207,7 @@ private:
             return bad("the job's files add up to " + std::to_string(asset_bytes) +
                        " bytes; a job may ship at most " + std::to_string(o.max_job_asset_bytes) +
                        " (--max-job-asset-bytes)");
-        const JobAssets assets = job_assets(c_, job);
+        const JobAssets assets = job_assets(c_.blobs(), job);
         // Full validation (the first frame loads with every asset, every frame's assets are
         // there, shared files stay inside their folder) in a child process: the coordinator
         // never parses what clients upload.

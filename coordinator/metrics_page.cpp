@@ -2,7 +2,7 @@
 // says what each means.
 #include <sstream>
 
-#include "coordinator/coordinator.h"
+#include "coordinator/http_context.h"
 #include "coordinator/http_routes.h"
 #include "coordinator/job_store.h"
 #include "proto/wire/spec_convert.h"
@@ -16,9 +16,9 @@ void family(std::ostream& m, const char* name, const char* type, const char* hel
 
 } // namespace
 
-std::string metrics_text(Coordinator& c) {
+std::string metrics_text(HttpContext& c) {
     std::ostringstream m;
-    JobStore& store = c.store();
+    JobStore& store = c.store;
     family(m, "umbra_build_info", "gauge", "Version of this coordinator.");
     m << "umbra_build_info{version=\"" << UMBRA_VERSION << "\"} 1\n";
 
@@ -46,15 +46,15 @@ std::string metrics_text(Coordinator& c) {
     for (const auto& [name, n] : workers)
         m << "umbra_workers{state=\"" << name << "\"} " << n << "\n";
 
-    c.tile_seconds.write(m, "umbra_tile_render_seconds",
-                         "Workers' wall-clock render time of accepted tiles.");
+    c.counters.tile_seconds.write(m, "umbra_tile_render_seconds",
+                                  "Workers' wall-clock render time of accepted tiles.");
     family(m, "umbra_samples_total", "counter",
            "Samples rendered in accepted tiles (rate() gives samples/s).");
-    m << "umbra_samples_total " << c.samples_total << "\n";
+    m << "umbra_samples_total " << c.counters.samples_total << "\n";
     family(m, "umbra_tiles_completed_total", "counter", "Tile results accepted.");
-    m << "umbra_tiles_completed_total " << c.tiles_completed << "\n";
+    m << "umbra_tiles_completed_total " << c.counters.tiles_completed << "\n";
 
-    FrameMerger& mg = c.merger();
+    FrameMerger& mg = c.merger;
     family(m, "umbra_frames_merged_total", "counter", "Frames merged and written.");
     m << "umbra_frames_merged_total " << mg.frames_merged << "\n";
     family(m, "umbra_tiles_merged_total", "counter", "Spooled tiles added into frames.");
@@ -81,7 +81,7 @@ std::string metrics_text(Coordinator& c) {
       << "umbra_merge_phase_cpu_seconds_total{phase=\"exr\"} " << double(mg.write_cpu_micros) * 1e-6
       << "\n";
 
-    RpcCounters& rpc = c.rpc_counters();
+    RpcCounters& rpc = c.rpc;
     family(m, "umbra_rpc_seconds_total", "counter", "Wall time in RPC handlers.");
     for (size_t i = 0; i < rpc.size(); ++i)
         m << "umbra_rpc_seconds_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} "
@@ -94,7 +94,7 @@ std::string metrics_text(Coordinator& c) {
     for (size_t i = 0; i < rpc.size(); ++i)
         m << "umbra_rpc_calls_total{rpc=\"" << rpc_name(Rpc(i)) << "\"} " << rpc[i].calls << "\n";
     family(m, "umbra_auth_refused_total", "counter", "Calls refused for a missing or wrong token.");
-    m << "umbra_auth_refused_total " << c.auth_refused << "\n";
+    m << "umbra_auth_refused_total " << c.counters.auth_refused << "\n";
     return m.str();
 }
 

@@ -16,7 +16,7 @@ template <class Body>
 grpc::Status guarded(Coordinator& c, const grpc::ServerContext* ctx, wire::Role role,
                      const char* rpc, Body&& body) {
     if (grpc::Status s = wire::authorize(*ctx, c.security(), role); !s.ok()) {
-        c.auth_refused++;
+        c.counters.auth_refused++;
         return s;
     }
     try {

@@ -9,7 +9,6 @@
 #include <iostream>
 #include <iterator>
 #include <new>
-#include <nlohmann/json.hpp>
 #include <poll.h>
 #include <spawn.h>
 #include <sys/resource.h>
@@ -19,96 +18,58 @@
 #include "coordinator/job_paths.h"
 #include "core/scene/scene_assets.h"
 #include "core/util/bounded_text.h"
+#include "proto/wire/spec_convert.h"
+#include "umbra/v1/validation.pb.h"
 
 extern char** environ;
 
 namespace umbra::coord {
-namespace {
 
-using nlohmann::json;
-
-json spec_to_json(const JobSpec& s) {
-    return {{"first_frame", s.first_frame},
-            {"last_frame", s.last_frame},
-            {"frame_step", s.frame_step},
-            {"width", s.width},
-            {"height", s.height},
-            {"spp", s.spp},
-            {"seed", s.seed},
-            {"tile", s.tile},
-            {"sample_splits", s.sample_splits},
-            {"override_casters", s.override_casters},
-            {"casters", s.casters},
-            {"remove", s.remove},
-            {"black", s.black},
-            {"priority", s.priority},
-            {"output", s.output}};
+std::string submission_check_to_bytes(const SubmissionCheck& c) {
+    v1::SubmissionCheck p;
+    p.set_scene_path(c.scene_path);
+    p.set_display_name(c.display_name);
+    *p.mutable_spec() = wire::to_proto(c.spec);
+    p.set_uploaded(c.assets.has_value());
+    if (c.assets)
+        for (const auto& [name, path] : *c.assets) (*p.mutable_assets())[name] = path;
+    p.set_shared_root(c.shared_root);
+    return p.SerializeAsString();
 }
 
-JobSpec spec_from_json(const json& j) {
-    JobSpec s;
-    s.first_frame = j.at("first_frame");
-    s.last_frame = j.at("last_frame");
-    s.frame_step = j.at("frame_step");
-    s.width = j.at("width");
-    s.height = j.at("height");
-    s.spp = j.at("spp");
-    s.seed = j.at("seed");
-    s.tile = j.at("tile");
-    s.sample_splits = j.at("sample_splits");
-    s.override_casters = j.at("override_casters");
-    s.casters = j.at("casters").get<std::vector<std::string>>();
-    s.remove = j.at("remove").get<std::vector<std::string>>();
-    s.black = j.at("black").get<std::vector<std::string>>();
-    s.priority = j.at("priority");
-    s.output = j.at("output");
-    return s;
-}
-
-std::string dump(const json& j) {
-    return j.dump(-1, ' ', false, json::error_handler_t::replace);
-}
-
-} // namespace
-
-std::string submission_check_to_json(const SubmissionCheck& c) {
-    json j = {{"scene_path", c.scene_path},
-              {"display_name", c.display_name},
-              {"spec", spec_to_json(c.spec)},
-              {"shared_root", c.shared_root}};
-    if (c.assets) j["assets"] = *c.assets;
-    return dump(j);
-}
-
-SubmissionCheck submission_check_from_json(const std::string& text) {
-    const json j = json::parse(text);
+SubmissionCheck submission_check_from_bytes(const std::string& bytes) {
+    v1::SubmissionCheck p;
+    if (!p.ParseFromString(bytes)) throw std::invalid_argument("not a SubmissionCheck message");
     SubmissionCheck c;
-    c.scene_path = j.at("scene_path");
-    c.display_name = j.at("display_name");
-    c.spec = spec_from_json(j.at("spec"));
-    c.shared_root = j.at("shared_root");
-    if (j.contains("assets")) c.assets = j.at("assets").get<std::map<std::string, std::string>>();
+    c.scene_path = p.scene_path();
+    c.display_name = p.display_name();
+    c.spec = wire::from_proto(p.spec());
+    c.shared_root = p.shared_root();
+    if (p.uploaded()) c.assets.emplace(p.assets().begin(), p.assets().end());
     return c;
 }
 
-std::string verdict_to_json(const SubmissionVerdict& v) {
-    json j = {{"ok", v.ok}, {"error", bound_text(v.error)}};
-    if (v.ok)
-        j["spec"] = spec_to_json(v.spec),
-        j["window"] = {v.window.x0, v.window.y0, v.window.x1, v.window.y1, v.window.spp};
-    return dump(j);
+std::string verdict_to_bytes(const SubmissionVerdict& v) {
+    v1::SubmissionVerdict p;
+    p.set_ok(v.ok);
+    p.set_error(bound_text(v.error));
+    if (v.ok) {
+        *p.mutable_spec() = wire::to_proto(v.spec);
+        p.set_x0(v.window.x0), p.set_y0(v.window.y0), p.set_x1(v.window.x1), p.set_y1(v.window.y1),
+            p.set_spp(v.window.spp);
+    }
+    return p.SerializeAsString();
 }
 
-SubmissionVerdict verdict_from_json(const std::string& text) {
-    const json j = json::parse(text);
+SubmissionVerdict verdict_from_bytes(const std::string& bytes) {
+    v1::SubmissionVerdict p;
+    if (!p.ParseFromString(bytes)) throw std::invalid_argument("not a SubmissionVerdict message");
     SubmissionVerdict v;
-    v.ok = j.at("ok");
-    v.error = bound_text(j.at("error").get<std::string>());
+    v.ok = p.ok();
+    v.error = bound_text(p.error());
     if (v.ok) {
-        v.spec = spec_from_json(j.at("spec"));
-        const auto w = j.at("window").get<std::vector<int>>();
-        if (w.size() != 5) throw std::invalid_argument("window needs 5 numbers");
-        v.window = {w[0], w[1], w[2], w[3], w[4]};
+        v.spec = wire::from_proto(p.spec());
+        v.window = {p.x0(), p.y0(), p.x1(), p.y1(), p.spp()};
     }
     return v;
 }
@@ -174,7 +135,7 @@ SubmissionVerdict check_submission_in_child(const std::string& validator,
                                             const SubmissionCheck& check,
                                             const ValidationLimits& limits) {
     SubmissionVerdict v;
-    const std::string request = submission_check_to_json(check);
+    const std::string request = submission_check_to_bytes(check);
     Pipe in, out, err;
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
@@ -270,7 +231,7 @@ SubmissionVerdict check_submission_in_child(const std::string& validator,
         return v;
     }
     try {
-        v = verdict_from_json(answer);
+        v = verdict_from_bytes(answer);
     } catch (const std::exception&) {
         v = {};
         v.error = what + " failed (exit status " + std::to_string(WEXITSTATUS(status)) +
@@ -314,7 +275,7 @@ int validate_main(int argc, char** argv) {
     try {
         const std::string request((std::istreambuf_iterator<char>(std::cin)),
                                   std::istreambuf_iterator<char>());
-        const SubmissionCheck c = submission_check_from_json(request);
+        const SubmissionCheck c = submission_check_from_bytes(request);
         v = check_submission(
             c, [](const std::string& name) { std::cerr << "asset " << name << std::endl; });
     } catch (const std::bad_alloc&) {
@@ -322,7 +283,7 @@ int validate_main(int argc, char** argv) {
     } catch (const std::exception& e) {
         v.error = std::string("bad request: ") + e.what();
     }
-    std::cout << verdict_to_json(v) << std::endl;
+    std::cout << verdict_to_bytes(v) << std::flush;
     return 0;
 }
 

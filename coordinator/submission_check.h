@@ -3,7 +3,7 @@
 // that the coordinator never parses what clients upload: a truncated OpenVDB file that makes
 // the library allocate gigabytes, loop or crash costs the child, not the farm. The child runs
 // under an address-space limit, a CPU-time limit and a wall-clock timeout with no inherited
-// descriptors but its pipes, and answers with a short JSON result (docs/reliability.md).
+// descriptors but its pipes, and answers with a short result message (docs/reliability.md).
 #include <map>
 #include <optional>
 #include <string>
@@ -46,11 +46,12 @@ SubmissionVerdict check_submission_in_child(const std::string& validator,
                                             const SubmissionCheck& check,
                                             const ValidationLimits& limits);
 
-// The request and the verdict as JSON text (the child's stdin and stdout).
-std::string submission_check_to_json(const SubmissionCheck& check);
-SubmissionCheck submission_check_from_json(const std::string& text);
-std::string verdict_to_json(const SubmissionVerdict& v);
-SubmissionVerdict verdict_from_json(const std::string& text);
+// The request and the verdict as the wire's messages (proto/umbra/v1/validation.proto): the
+// child's stdin and stdout. The job spec travels as everywhere else, a v1::JobSpec.
+std::string submission_check_to_bytes(const SubmissionCheck& check);
+SubmissionCheck submission_check_from_bytes(const std::string& bytes);
+std::string verdict_to_bytes(const SubmissionVerdict& v);
+SubmissionVerdict verdict_from_bytes(const std::string& bytes);
 
 // The umbra-validate program's main: reads a request on stdin, applies the limits given as
 // arguments to itself, writes the verdict on stdout.

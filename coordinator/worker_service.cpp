@@ -190,9 +190,9 @@ public:
             if (o.stale) return Status(StatusCode::FAILED_PRECONDITION, o.refused);
             resp->set_accepted(o.accepted);
             if (o.accepted) {
-                c_.tile_seconds.observe(h.render_seconds());
-                c_.samples_total += samples;
-                c_.tiles_completed++;
+                c_.counters.tile_seconds.observe(h.render_seconds());
+                c_.counters.samples_total += samples;
+                c_.counters.tiles_completed++;
             }
             if (o.frame_ready) c_.frame_ready(info->first, want.frame);
             return Status::OK;

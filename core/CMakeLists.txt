@@ -47,7 +47,7 @@ add_library(umbra_core STATIC
   film/layer_layout.cpp
   integrator/next_event.cpp
   integrator/path_tracer.cpp
-  integrator/shading_point.cpp
+  scene/shading_point.cpp
   textures/texture_cache.cpp
   textures/material_textures.cpp
   render/render_tile.cpp
@@ -59,7 +59,7 @@ add_library(umbra_core STATIC
   io/exr_io.cpp
   io/exr_writer.cpp
   io/png_io.cpp
-  io/frame_output.cpp
+  render/frame_output.cpp
   io/mapped_file.cpp
   io/number_lines.cpp
   io/exr_diff.cpp

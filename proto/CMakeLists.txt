@@ -1,7 +1,7 @@
 # umbra_proto: the generated wire contract (proto/umbra/v1) plus the small helpers every farm
 # program shares (hashing, channels, chunked streams). Kept apart from umbra_core, which knows
 # nothing of networks.
-set(PROTO_FILES common jobs workers assets)
+set(PROTO_FILES common jobs workers assets validation)
 set(PROTO_SRCS)
 foreach(name ${PROTO_FILES})
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/umbra/v1/${name}.proto)

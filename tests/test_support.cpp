@@ -12,7 +12,7 @@
 #include <fstream>
 #include <unistd.h>
 
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"
 

@@ -9,7 +9,7 @@
 #include <cmath>
 
 #include "core/integrator/caster_events.h"
-#include "core/integrator/shading_point.h"
+#include "core/scene/shading_point.h"
 #include "core/materials/bsdf.h"
 #include "core/sampling/warp.h"
 

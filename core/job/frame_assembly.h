@@ -5,7 +5,7 @@
 #include <string>
 
 #include "core/film/frame_buffer.h"
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/scene/scene.h"
 
 namespace umbra {

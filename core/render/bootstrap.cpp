@@ -1,6 +1,6 @@
 #include "core/render/bootstrap.h"
 
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/render/render_frame.h"
 
 namespace umbra {

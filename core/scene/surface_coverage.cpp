@@ -2,7 +2,7 @@
 
 #include <cstring>
 
-#include "core/integrator/shading_point.h"
+#include "core/scene/shading_point.h"
 #include "core/scene/scene.h"
 
 namespace umbra {

@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "tests/test_support.h"
 
 namespace umbra::test {

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "core/io/exr_io.h"
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/job/frame_assembly.h"
 #include "core/media/homogeneous_medium.h"
 #include "core/render/render_frame.h"

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "core/io/exr_io.h"
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/render/bootstrap.h"
 #include "core/render/render_frame.h"
 #include "core/scene/scene_loader.h"

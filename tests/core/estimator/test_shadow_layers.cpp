@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/scene/scene_loader.h"
 #include "tests/core/estimator/identity_check.h"
 #include "tests/test_support.h"

@@ -10,7 +10,7 @@
 #include <random>
 
 #include "core/io/exr_io.h"
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/job/frame_assembly.h"
 #include "core/render/render_tile.h"
 #include "tests/test_support.h"

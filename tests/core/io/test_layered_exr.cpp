@@ -6,7 +6,7 @@
 #include <set>
 
 #include "core/io/exr_io.h"
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 #include "core/scene/scene_loader.h"
 #include "tests/test_support.h"
 

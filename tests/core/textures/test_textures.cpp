@@ -6,7 +6,7 @@
 #include <fstream>
 #include <gtest/gtest.h>
 
-#include "core/integrator/shading_point.h"
+#include "core/scene/shading_point.h"
 #include "core/scene/json_node.h"
 #include "core/textures/texture_cache.h"
 #include "tests/test_support.h"

@@ -1,4 +1,4 @@
-#include "core/io/frame_output.h"
+#include "core/render/frame_output.h"
 
 #include <algorithm>
 #include <cstdio>

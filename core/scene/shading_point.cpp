@@ -1,4 +1,4 @@
-#include "core/integrator/shading_point.h"
+#include "core/scene/shading_point.h"
 
 #include <cmath>
 
