@@ -10,6 +10,7 @@
 #include <fstream>
 #include <gtest/gtest.h>
 #include <map>
+#include <memory>
 #include <netinet/in.h>
 #include <optional>
 #include <regex>
@@ -204,5 +205,33 @@ inline std::optional<double> log_time_unix(const std::string& iso) {
     tm.tm_mon -= 1;
     return double(::timegm(&tm)) + ms / 1000.0;
 }
+
+#if defined(UMBRA_COORDINATOR) && defined(UMBRA_WORKER) && defined(UMBRA_VALIDATE)
+// A coordinator (the validator child on) and `workers` one-thread workers on loopback, their
+// logs and data in `dir`; `target` is the coordinator's address once it listens ("" if it did
+// not start).
+struct LoopbackFarm {
+    LoopbackFarm(const std::string& dir, int workers) {
+        coordinator = std::make_unique<Process>(
+            std::vector<std::string>{UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file",
+                                     dir + "/port", "--data", dir + "/data", "--output-root",
+                                     dir + "/out", "--validator", UMBRA_VALIDATE},
+            dir + "/coordinator.log");
+        const std::string port = wait_for_file(dir + "/port", 20);
+        if (port.empty()) return;
+        target = "127.0.0.1:" + port;
+        for (int i = 1; i <= workers; ++i) {
+            const std::string name = "w" + std::to_string(i);
+            this->workers.push_back(std::make_unique<Process>(
+                std::vector<std::string>{UMBRA_WORKER, "--coordinator", target, "--threads", "1",
+                                         "--cache", dir + "/cache-" + name, "--name", name},
+                dir + "/" + name + ".log"));
+        }
+    }
+    std::unique_ptr<Process> coordinator;
+    std::vector<std::unique_ptr<Process>> workers;
+    std::string target;
+};
+#endif
 
 } // namespace umbra::test

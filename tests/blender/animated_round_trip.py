@@ -11,27 +11,22 @@ Run with BLENDER_USER_SCRIPTS and BLENDER_USER_CONFIG pointing into OUT_DIR. Pri
 """
 import os
 import sys
-import traceback
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene_kit as kit  # noqa: E402
+
 
 def fail(msg):
-    print("animated_round_trip: %s" % msg, file=sys.stderr)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(1)
+    kit.fail(msg, "animated_round_trip")
 
 
 def main():
-    zip_path, umbra, coordinator, out, spp = sys.argv[sys.argv.index("--") + 1:][:5]
+    zip_path, umbra, coordinator, out, spp = kit.script_args()[:5]
     scene = bpy.context.scene
     scene.cycles.samples = int(spp)
-    bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
-    bpy.ops.preferences.addon_enable(module="umbra_blender")
-    prefs = bpy.context.preferences.addons["umbra_blender"].preferences
-    prefs.umbra_path = umbra
-    prefs.coordinator = coordinator
+    prefs = kit.install_addon(zip_path, umbra, coordinator)
     for where in ("LOCAL", "FARM"):
         prefs.job_folder = os.path.join(out, where.lower())
         if bpy.ops.umbra.render(where=where, animation=True) != {"FINISHED"}:
@@ -50,9 +45,4 @@ def main():
     print("animated_round_trip: ok")
 
 
-try:
-    main()
-except Exception:
-    fail(traceback.format_exc())
-sys.stdout.flush()
-os._exit(0)
+kit.run_script(main, "animated_round_trip")

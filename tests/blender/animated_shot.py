@@ -20,56 +20,23 @@ import sys
 
 import bpy
 
-args = sys.argv[sys.argv.index("--") + 1:]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene_kit as kit  # noqa: E402
+from scene_kit import diffuse, light  # noqa: E402
+
+args = kit.script_args()
 out = os.path.abspath(args[0])
 samples = int(args[1]) if len(args) > 1 else 64
 blur = args[2] if len(args) > 2 else "none"
 frames = args[3] if len(args) > 3 else "1-12"
 os.makedirs(out, exist_ok=True)
-
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CYCLES"
+scene = kit.empty_cycles_scene(samples=samples, resolution=(128, 72), frames=(1, 12))
 c = scene.cycles
-c.device = "CPU"
-c.samples = samples
-c.use_adaptive_sampling = False
-c.use_denoising = False
-c.max_bounces = 4
-c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = c.volume_bounces = 4
-c.sample_clamp_direct = c.sample_clamp_indirect = 0
-c.light_sampling_threshold = 0
-c.seed = 1
-scene.view_settings.view_transform = "Standard"
-scene.view_settings.look = "None"
-scene.render.resolution_x, scene.render.resolution_y = 128, 72
-scene.render.resolution_percentage = 100
-scene.render.film_transparent = False
-scene.render.threads_mode = "FIXED"
-scene.render.threads = 2
-scene.frame_start, scene.frame_end = 1, 12
 scene.render.fps = 24
 if blur in ("center", "start"):
     scene.render.use_motion_blur = True
     scene.render.motion_blur_shutter = 0.5
     c.motion_blur_position = "CENTER" if blur == "center" else "START"
-
-
-def diffuse(name, colour, emission=0.0):
-    m = bpy.data.materials.new(name)
-    m.use_nodes = True
-    nt = m.node_tree
-    nt.nodes.remove(nt.nodes["Principled BSDF"])
-    if emission > 0:
-        d = nt.nodes.new("ShaderNodeEmission")
-        d.inputs["Color"].default_value = (*colour, 1)
-        d.inputs["Strength"].default_value = emission
-        nt.links.new(d.outputs["Emission"], nt.nodes["Material Output"].inputs["Surface"])
-    else:
-        d = nt.nodes.new("ShaderNodeBsdfDiffuse")
-        d.inputs["Color"].default_value = (*colour, 1)
-        nt.links.new(d.outputs["BSDF"], nt.nodes["Material Output"].inputs["Surface"])
-    return m
 
 
 def key(obj, path, frame, value, data=None):
@@ -186,18 +153,6 @@ ps.instance_object = pebble
 ps.particle_size = 1.0
 ps_mod.particle_system.seed = 3
 pad.show_instancer_for_render = True
-
-
-def light(kind, name, location, rotation, energy, **kw):
-    data = bpy.data.lights.new(name, kind)
-    data.energy = energy
-    for k, v in kw.items():
-        setattr(data, k, v)
-    o = bpy.data.objects.new(name, data)
-    o.location = location
-    o.rotation_euler = rotation
-    scene.collection.objects.link(o)
-    return o
 
 
 sun = light("SUN", "sun", (0, 0, 10), (math.radians(35), math.radians(15), math.radians(40)), 2.0)

@@ -12,14 +12,12 @@ import sys
 
 import bpy
 
-out = os.path.abspath(sys.argv[sys.argv.index("--") + 1])
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene_kit as kit  # noqa: E402
+
+out = os.path.abspath(kit.script_args()[0])
 os.makedirs(out, exist_ok=True)
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CYCLES"
-scene.cycles.samples = 4
-scene.render.resolution_x, scene.render.resolution_y = 32, 24
-scene.frame_start, scene.frame_end = 1, 6
+scene = kit.empty_cycles_scene(samples=4, resolution=(32, 24), frames=(1, 6))
 scene.render.use_motion_blur = True
 scene.render.motion_blur_shutter = 0.5
 scene.cycles.rolling_shutter_type = "TOP"
@@ -53,13 +51,7 @@ ps.physics_type = "NEWTON"  # they fall under gravity
 ps.render_type = "OBJECT"
 ps.instance_object = pebble
 
-sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", "SUN"))
-sun.rotation_euler = (math.radians(40), 0, 0)
-scene.collection.objects.link(sun)
-cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
-cam.location = (0, -8, 4)
-cam.rotation_euler = (math.radians(65), 0, 0)
-scene.collection.objects.link(cam)
-scene.camera = cam
+kit.light("SUN", "sun", (0, 0, 0), (math.radians(40), 0, 0), 1.0)
+kit.camera((0, -8, 4), (math.radians(65), 0, 0))
 bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "warnings.blend"))
 print("animation_warnings_scene: wrote", out)

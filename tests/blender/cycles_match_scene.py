@@ -13,36 +13,17 @@ import sys
 
 import bpy
 
-args = sys.argv[sys.argv.index("--") + 1:]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene_kit as kit  # noqa: E402
+
+args = kit.script_args()
 out = os.path.abspath(args[0])
 samples = int(args[1]) if len(args) > 1 else 256
 os.makedirs(out, exist_ok=True)
-
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CYCLES"
+scene = kit.empty_cycles_scene(samples=samples, resolution=(160, 120))
 c = scene.cycles
-c.device = "CPU"
-c.samples = samples
-c.use_adaptive_sampling = False
-c.use_denoising = False
-c.max_bounces = 4
-c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = c.volume_bounces = 4
 c.transparent_max_bounces = 8
-c.sample_clamp_direct = 0
-c.sample_clamp_indirect = 0
 c.blur_glossy = 0
-c.light_sampling_threshold = 0
-c.seed = 1
-scene.view_settings.view_transform = "Standard"
-scene.view_settings.look = "None"
-scene.view_settings.exposure = 0
-scene.view_settings.gamma = 1
-scene.render.resolution_x, scene.render.resolution_y = 160, 120
-scene.render.resolution_percentage = 100
-scene.render.film_transparent = False
-scene.render.threads_mode = "FIXED"
-scene.render.threads = 2
 
 # A 4 x 4 checker texture, saved as an 8-bit sRGB PNG.
 img = bpy.data.images.new("checker", 64, 64)
@@ -56,15 +37,8 @@ img.filepath_raw = os.path.join(out, "checker.png")
 img.file_format = "PNG"
 img.save()
 
-def diffuse(name, colour):
-    m = bpy.data.materials.new(name)
-    m.use_nodes = True
-    nt = m.node_tree
-    nt.nodes.remove(nt.nodes["Principled BSDF"])
-    d = nt.nodes.new("ShaderNodeBsdfDiffuse")
-    d.inputs["Color"].default_value = (*colour, 1)
-    nt.links.new(d.outputs["BSDF"], nt.nodes["Material Output"].inputs["Surface"])
-    return m
+diffuse = kit.diffuse
+
 
 def principled(name, base=None, roughness=0.5, metallic=0.0, texture=None):
     if os.environ.get("UMBRA_DIFFUSE_ONLY"):
@@ -104,16 +78,8 @@ bpy.ops.object.shade_smooth()
 ball.data.materials.append(principled("ball", base=(0.3, 0.6, 0.35), roughness=0.4))
 
 def light(kind, name, location, rotation, energy, colour=(1, 1, 1), **kw):
-    data = bpy.data.lights.new(name, kind)
-    data.energy = energy
-    data.color = colour
-    for k, v in kw.items():
-        setattr(data, k, v)
-    o = bpy.data.objects.new(name, data)
-    o.location = location
-    o.rotation_euler = rotation
-    scene.collection.objects.link(o)
-    return o
+    return kit.light(kind, name, location, rotation, energy, color=colour, **kw)
+
 
 light("POINT", "point", (2.5, -2.5, 3), (0, 0, 0), 400, (1, 0.85, 0.7), shadow_soft_size=0)
 light("SPOT", "spot", (-3, -2, 4), (math.radians(40), 0, math.radians(-55)), 900, (0.7, 0.8, 1),
@@ -130,12 +96,7 @@ if only:
         if o.type == "LIGHT" and o.name != only:
             bpy.data.objects.remove(o)
 
-world = bpy.data.worlds.new("world")
-world.use_nodes = True
-bg = world.node_tree.nodes["Background"]
-bg.inputs["Color"].default_value = (0.25, 0.3, 0.4, 1)
-bg.inputs["Strength"].default_value = 0.4 if not only or only == "world" else 0.0
-scene.world = world
+kit.sky((0.25, 0.3, 0.4), 0.4 if not only or only == "world" else 0.0)
 
 cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
 cam.data.lens = 35
@@ -146,8 +107,5 @@ cam.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
 scene.camera = cam
 
 bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "scene.blend"))
-scene.render.image_settings.file_format = "OPEN_EXR"
-scene.render.image_settings.color_depth = "32"
-scene.render.filepath = os.path.join(out, "cycles.exr")
-bpy.ops.render.render(write_still=True)
+kit.render_exr(os.path.join(out, "cycles.exr"))
 print("cycles_match_scene: wrote", out)

@@ -22,20 +22,19 @@ not touch the user's Blender. Exits non-zero with a message on any failure.
 """
 import os
 import sys
-import traceback
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene_kit as kit  # noqa: E402
+
 
 def fail(msg):
-    print("farm_round_trip: %s" % msg, file=sys.stderr)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(1)
+    kit.fail(msg, "farm_round_trip")
 
 
 def main():
-    args = sys.argv[sys.argv.index("--") + 1:]
+    args = kit.script_args()
     zip_path, umbra, coordinator, out, caster = args[:5]
     scene = bpy.context.scene
     if len(args) >= 7:  # a bigger picture for the documentation
@@ -44,11 +43,7 @@ def main():
         scene.cycles.samples = int(args[6])
     os.makedirs(out, exist_ok=True)
 
-    bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
-    bpy.ops.preferences.addon_enable(module="umbra_blender")
-    prefs = bpy.context.preferences.addons["umbra_blender"].preferences
-    prefs.umbra_path = umbra
-    prefs.coordinator = coordinator
+    prefs = kit.install_addon(zip_path, umbra, coordinator)
 
     scene.frame_set(8)
     prefs.job_folder = os.path.join(out, "local")
@@ -131,9 +126,4 @@ def main():
     print("farm_round_trip: ok")
 
 
-try:
-    main()
-except Exception:
-    fail(traceback.format_exc())
-sys.stdout.flush()
-os._exit(0)
+kit.run_script(main, "farm_round_trip")

@@ -15,31 +15,12 @@ import sys
 
 import bpy
 
-out = os.path.abspath(sys.argv[sys.argv.index("--") + 1])
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene_kit as kit  # noqa: E402
+
+out = os.path.abspath(kit.script_args()[0])
 os.makedirs(out, exist_ok=True)
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CYCLES"
-scene.cycles.samples = 16
-scene.cycles.max_bounces = 4
-c = scene.cycles
-c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = c.volume_bounces = 4
-scene.render.resolution_x, scene.render.resolution_y = 96, 72
-scene.render.resolution_percentage = 100
-scene.frame_start, scene.frame_end = 1, 8
-
-
-def update_view_layer():
-    # Blender 3.4 in background mode raises from the first view-layer update after a fluid
-    # modifier is added (about one run in three): update until it goes through.
-    for _ in range(10):
-        try:
-            bpy.context.view_layer.update()
-            return
-        except Exception:
-            pass
-    bpy.context.view_layer.update()
-
+scene = kit.empty_cycles_scene(samples=16, resolution=(96, 72), frames=(1, 8))
 
 bpy.ops.mesh.primitive_plane_add(size=80, location=(0, 0, 0))
 floor = bpy.context.active_object
@@ -56,30 +37,12 @@ bpy.ops.mesh.primitive_cube_add(size=1, location=(0, 0, 1.5))
 dom = bpy.context.active_object
 dom.name = "smoke"
 dom.scale = (2, 2, 3)
-casters = bpy.data.collections.new("Umbra Casters")
-scene.collection.children.link(casters)
-casters.objects.link(dom)
-scene.collection.objects.unlink(dom)
-fl = dom.modifiers.new("Fluid", "FLUID")
-fl.fluid_type = "DOMAIN"
-ds = fl.domain_settings
-ds.domain_type = "GAS"
-ds.resolution_max = 32
-ds.cache_type = "ALL"
-ds.cache_data_format = "OPENVDB"
-ds.cache_directory = os.path.join(out, "cache")
-ds.cache_frame_start, ds.cache_frame_end = 1, 8
+kit.in_casters(dom)
+cache = os.path.join(out, "cache")
+ds = kit.gas_domain(dom, cache, 32, (1, 8))
 ds.time_scale = 2.0  # eight frames of a faster sim: a plume, not a puff
 ds.alpha = -2.0  # density buoyancy: smoke rises fast
-vm = bpy.data.materials.new("smoke")
-vm.use_nodes = True
-nt = vm.node_tree
-nt.nodes.remove(nt.nodes["Principled BSDF"])
-pv = nt.nodes.new("ShaderNodeVolumePrincipled")
-pv.inputs["Density"].default_value = 20.0
-pv.inputs["Color"].default_value = (0.8, 0.8, 0.8, 1)
-nt.links.new(pv.outputs["Volume"], nt.nodes["Material Output"].inputs["Volume"])
-dom.data.materials.append(vm)
+dom.data.materials.append(kit.principled_volume("smoke", 20.0, (0.8, 0.8, 0.8)))
 
 bpy.ops.mesh.primitive_uv_sphere_add(radius=0.4, location=(0, 0, 0.6))
 src = bpy.context.active_object
@@ -94,48 +57,18 @@ sf.flow_settings.density = 1.0
 sf.flow_settings.temperature = 2.0
 sf.flow_settings.use_initial_velocity = True  # pushed up: a column within eight frames
 sf.flow_settings.velocity_coord = (0, 0, 4)
-update_view_layer()
+kit.update_view_layer()
 
-sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", "SUN"))
-sun.data.energy = 3.0
-sun.data.angle = math.radians(2)
 # Low, from the camera's left: the plume's shadow falls on the floor to the right of it.
-sun.rotation_euler = (math.radians(62), 0, math.radians(-70))
-scene.collection.objects.link(sun)
+sun = kit.light("SUN", "sun", (0, 0, 0), (math.radians(62), 0, math.radians(-70)), 3.0,
+                angle=math.radians(2))
+kit.sky((0.35, 0.5, 0.8), 0.5)
+kit.camera((1.5, -7, 1.1), (math.radians(86), 0, math.radians(10)), lens=28)
 
-world = bpy.data.worlds.new("sky")
-world.use_nodes = True
-world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.35, 0.5, 0.8, 1)
-world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.5
-scene.world = world
-
-cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
-cam.data.lens = 28
-cam.location = (1.5, -7, 1.1)
-cam.rotation_euler = (math.radians(86), 0, math.radians(10))
-scene.collection.objects.link(cam)
-scene.camera = cam
-
-bpy.context.view_layer.objects.active = dom
-with bpy.context.temp_override(object=dom, active_object=dom, scene=scene):
-    bpy.ops.fluid.bake_all()
-baked = sorted(f for f in os.listdir(os.path.join(out, "cache", "data")) if f.endswith(".vdb"))
-print("smoke_scene: baked", len(baked), "frames")
-if len(baked) < 8:
-    sys.exit("smoke_scene: the bake wrote %d frames, not 8" % len(baked))
+kit.bake(dom, cache, 8, "smoke_scene")
 bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "smoke.blend"))
 
-c.device = "CPU"
-c.samples = 256
-c.use_adaptive_sampling = False
-c.use_denoising = False
-c.sample_clamp_direct = c.sample_clamp_indirect = 0
-c.seed = 1
-scene.view_settings.view_transform = "Standard"
-scene.view_settings.look = "None"
-scene.render.image_settings.file_format = "OPEN_EXR"
-scene.render.image_settings.color_depth = "32"
+scene.cycles.samples = 256
 scene.frame_set(8)
-scene.render.filepath = os.path.join(out, "cycles.0008.exr")
-bpy.ops.render.render(write_still=True)
+kit.render_exr(os.path.join(out, "cycles.0008.exr"))
 print("smoke_scene: wrote", out)

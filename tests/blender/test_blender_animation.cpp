@@ -321,19 +321,9 @@ TEST(BlenderAnimation, TheShotOnTheFarmIsBitIdenticalToTheLocalRender) {
                           &out),
               0)
         << out;
-    Process coordinator({UMBRA_COORDINATOR, "--listen", "127.0.0.1:0", "--port-file", dir + "/port",
-                         "--data", dir + "/data", "--output-root", dir + "/out", "--validator",
-                         UMBRA_VALIDATE},
-                        dir + "/coordinator.log");
-    const std::string port = wait_for_file(dir + "/port", 20);
-    ASSERT_FALSE(port.empty()) << "the coordinator did not start; see " << dir;
-    const std::string target = "127.0.0.1:" + port;
-    std::vector<std::unique_ptr<Process>> workers;
-    for (const char* name : {"w1", "w2"})
-        workers.push_back(std::make_unique<Process>(
-            std::vector<std::string>{UMBRA_WORKER, "--coordinator", target, "--threads", "1",
-                                     "--cache", dir + "/cache-" + name, "--name", name},
-            dir + "/" + name + ".log"));
+    const LoopbackFarm farm(dir, 2);
+    ASSERT_FALSE(farm.target.empty()) << "the coordinator did not start; see " << dir;
+    const std::string& target = farm.target;
     const std::string work = dir + "/work";
     ASSERT_EQ(run_command("BLENDER_USER_SCRIPTS=" + dir + "/bl/scripts BLENDER_USER_CONFIG=" + dir +
                               "/bl/config timeout 600 blender -b " + dir +

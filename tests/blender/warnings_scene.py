@@ -9,12 +9,12 @@ import sys
 
 import bpy
 
-out = os.path.abspath(sys.argv[sys.argv.index("--") + 1])
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scene_kit as kit  # noqa: E402
+
+out = os.path.abspath(kit.script_args()[0])
 os.makedirs(out, exist_ok=True)
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CYCLES"
-scene.frame_start, scene.frame_end = 1, 2
+scene = kit.empty_cycles_scene(frames=(1, 2))
 
 bpy.ops.mesh.primitive_cube_add(location=(0, 0, 0))
 toon = bpy.context.active_object
@@ -48,19 +48,8 @@ vol.filepath = os.path.join(out, "missing_cloud.vdb")
 vo = bpy.data.objects.new("cloud", vol)
 scene.collection.objects.link(vo)
 
-sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", "SUN"))
-scene.collection.objects.link(sun)
-
-cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
-cam.location = (0, -8, 2)
-cam.rotation_euler = (1.45, 0, 0)
-scene.collection.objects.link(cam)
-scene.camera = cam
-for i in range(3):
-    try:  # the first view-layer update after adding a fluid modifier may raise in background mode
-        bpy.context.view_layer.update()
-        break
-    except Exception:
-        pass
+kit.light("SUN", "sun", (0, 0, 0), (0, 0, 0), 1.0)
+kit.camera((0, -8, 2), (1.45, 0, 0))
+kit.update_view_layer()
 bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "warnings.blend"))
 print("warnings_scene: wrote", out)
